@@ -1,0 +1,1 @@
+"""URDF + overlay -> ``CompiledVehicle`` (Pinocchio model, field terms, thrusters, allocation)."""

@@ -1,0 +1,139 @@
+"""The build artifact: one ``.npz`` file (no pickle) that ``urblc run`` loads without URDF tools.
+
+It holds the Pinocchio model as Pinocchio's own text archive, the field and thruster
+arrays, and a JSON header with a format version. The allocation is recomputed on load
+(it is a pure function of what is stored).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from urblc.compile.hydro import LinkField
+from urblc.compile.thrusters import ThrusterParams
+from urblc.compile.vehicle import CompiledVehicle
+from urblc.errors import ArtifactError
+
+FORMAT = "urblc-artifact"
+VERSION = 1
+
+
+def save(vehicle: CompiledVehicle, path: Path) -> None:
+    """Write atomically: a temp file in the target folder, then rename."""
+    header = {
+        "format": FORMAT,
+        "version": VERSION,
+        "name": vehicle.name,
+        "description": vehicle.description,
+        "thruster_names": vehicle.thruster_names,
+        "link_names": [link.name for link in vehicle.links],
+        "unmodelled_links": vehicle.unmodelled_links,
+        "source": vehicle.source,
+        "profiles_dir": vehicle.profiles_dir,
+        "scalars": {
+            "fluid_density": vehicle.fluid_density,
+            "gravity": vehicle.gravity,
+            "mass": vehicle.mass,
+            "step": vehicle.step,
+            "control_period": vehicle.control_period,
+            "output_period": vehicle.output_period,
+        },
+    }
+    arrays = {
+        "header": np.array(json.dumps(header, sort_keys=True)),
+        "model": np.array(vehicle.model.saveToString()),
+        "urdf": np.array(vehicle.urdf_text),
+        "damping": vehicle.damping,
+        "buoyancy": vehicle.buoyancy,
+        "cg": vehicle.cg,
+        "thruster_axes": vehicle.thruster_axes,
+        "thruster_positions": vehicle.thruster_positions,
+        "initial_position": vehicle.initial_position,
+        "initial_rpy": vehicle.initial_rpy,
+        "link_table": np.array(
+            [
+                [link.mass, link.volume, *link.com, *link.cob, link.drag, link.rotational_drag]
+                for link in vehicle.links
+            ]
+        ).reshape(len(vehicle.links), 10),
+    }
+    for name in ThrusterParams.FIELDS:
+        arrays[f"thruster_{name}"] = getattr(vehicle.thrusters, name)
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as out:
+            np.savez(out, **arrays)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def load(path: Path) -> CompiledVehicle:
+    """Read an artifact written by ``save``; any problem is one ``ArtifactError`` line."""
+    import pinocchio as pin
+
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            arrays = {key: npz[key] for key in npz.files}
+    except FileNotFoundError:
+        raise ArtifactError(f"{path}: build artifact not found") from None
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as err:
+        raise ArtifactError(f"{path}: not a urblc build artifact ({err})") from None
+    try:
+        header = json.loads(str(arrays["header"]))
+        if header.get("format") != FORMAT:
+            raise ArtifactError(f"{path}: not a urblc build artifact")
+        if header.get("version") != VERSION:
+            raise ArtifactError(
+                f"{path}: artifact format version {header.get('version')}, this urblc reads "
+                f"version {VERSION}; rebuild it with `urblc build`"
+            )
+        model = pin.Model()
+        model.loadFromString(str(arrays["model"]))
+        scalars = header["scalars"]
+        table = arrays["link_table"]
+        links = [
+            LinkField(name, row[0], row[1], row[2:5], row[5:8], row[8], row[9])
+            for name, row in zip(header["link_names"], table, strict=True)
+        ]
+        thrusters = ThrusterParams(
+            **{name: arrays[f"thruster_{name}"] for name in ThrusterParams.FIELDS}
+        )
+        return CompiledVehicle(
+            name=header["name"],
+            description=header["description"],
+            model=model,
+            fluid_density=scalars["fluid_density"],
+            gravity=scalars["gravity"],
+            links=links,
+            unmodelled_links=header["unmodelled_links"],
+            damping=arrays["damping"],
+            buoyancy=arrays["buoyancy"],
+            mass=scalars["mass"],
+            cg=arrays["cg"],
+            thruster_names=header["thruster_names"],
+            thrusters=thrusters,
+            thruster_axes=arrays["thruster_axes"],
+            thruster_positions=arrays["thruster_positions"],
+            step=scalars["step"],
+            control_period=scalars["control_period"],
+            output_period=scalars["output_period"],
+            initial_position=arrays["initial_position"],
+            initial_rpy=arrays["initial_rpy"],
+            urdf_text=str(arrays["urdf"]),
+            source=header["source"],
+            profiles_dir=header["profiles_dir"],
+        )
+    except ArtifactError:
+        raise
+    except (KeyError, ValueError, TypeError, RuntimeError, json.JSONDecodeError) as err:
+        raise ArtifactError(f"{path}: corrupted urblc build artifact ({err})") from None

@@ -1,0 +1,105 @@
+"""Read a URDF: per-link inertials with yourdfpy, the multibody with Pinocchio.
+
+urblc models rigid vehicles: every URDF joint must be ``fixed`` (Pinocchio merges them
+into the free-flyer root); thruster rotors are added by the compiler from the overlay.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from urblc.errors import SpecError
+
+
+@dataclass(frozen=True)
+class LinkInertial:
+    """Mass properties of one URDF link, in that link's frame."""
+
+    mass: float  # [kg]
+    com: np.ndarray  # [m] centre of mass in the link frame
+
+
+@dataclass(frozen=True)
+class UrdfInfo:
+    """What the compiler needs from the URDF text."""
+
+    path: Path
+    text: str
+    robot_name: str
+    root_link: str
+    links: dict[str, LinkInertial]
+
+
+def read_urdf(path: Path) -> UrdfInfo:
+    """Parse and check a URDF; raise ``SpecError`` naming the file on any problem."""
+    import yourdfpy  # lazy: pulls trimesh (~0.7 s)
+
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise SpecError(path, None, "URDF file not found") from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise SpecError(path, None, f"cannot read URDF ({err})") from None
+    try:
+        urdf = yourdfpy.URDF.load(
+            str(path),
+            build_scene_graph=False,
+            build_collision_scene_graph=False,
+            load_meshes=False,
+            load_collision_meshes=False,
+        )
+    except Exception as err:  # yourdfpy/lxml raise many kinds; all mean "not a URDF"
+        detail = str(err).splitlines()[0] if str(err) else type(err).__name__
+        raise SpecError(path, None, f"not a valid URDF ({detail})") from None
+    robot = urdf.robot
+    if not robot.links:
+        raise SpecError(path, None, "URDF has no links")
+    for joint in robot.joints:
+        if joint.type != "fixed":
+            raise SpecError(
+                path,
+                f"joint {joint.name}",
+                f"type '{joint.type}' is not supported; urblc vehicles are rigid (every joint "
+                "fixed) and thruster rotors are added from the overlay",
+            )
+    children = {j.child for j in robot.joints}
+    roots = [link.name for link in robot.links if link.name not in children]
+    if len(roots) != 1:
+        raise SpecError(path, None, f"URDF must have exactly one root link, found {roots}")
+    links: dict[str, LinkInertial] = {}
+    for link in robot.links:
+        if link.inertial is None:
+            links[link.name] = LinkInertial(0.0, np.zeros(3))
+        else:
+            origin = np.eye(4) if link.inertial.origin is None else link.inertial.origin
+            links[link.name] = LinkInertial(float(link.inertial.mass), np.array(origin[:3, 3]))
+    return UrdfInfo(path, text, robot.name, roots[0], links)
+
+
+def build_model(info: UrdfInfo, gravity: float):  # -> pin.Model
+    """The Pinocchio model: free-flyer root, fixed joints merged, gravity along −z."""
+    import pinocchio as pin
+
+    try:
+        model = pin.buildModelFromXML(info.text, pin.JointModelFreeFlyer())
+    except Exception as err:  # urdfdom reports through a generic C++ exception
+        detail = str(err).splitlines()[0] if str(err) else type(err).__name__
+        raise SpecError(info.path, None, f"Pinocchio cannot build the URDF ({detail})") from None
+    model.gravity.linear = np.array([0.0, 0.0, -gravity])
+    return model
+
+
+def link_placement(model, path: Path, link: str, key: str, line: int | None, overlay: Path):
+    """Placement of a URDF link in the root joint frame (a ``pin.SE3``)."""
+    import pinocchio as pin
+
+    if not model.existFrame(link, pin.FrameType.BODY):
+        names = sorted(f.name for f in model.frames if f.type == pin.FrameType.BODY)
+        raise SpecError(
+            overlay, key, f"no link '{link}' in {path.name}; links are: {', '.join(names)}", line
+        )
+    frame = model.frames[model.getFrameId(link, pin.FrameType.BODY)]
+    return frame.placement

@@ -1,0 +1,180 @@
+"""``compile_vehicle``: a validated overlay + its URDF -> an immutable ``CompiledVehicle``.
+
+Rotors are added here as revolute joints (child of the housing's joint, at the rotor
+centre, about the thrust axis), not read from the URDF: a URDF then describes the rigid
+vehicle only, as CAD exports and Gazebo models usually do, and the overlay says where the
+rotors spin.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from urblc.compile.hydro import LinkField, buoyancy_matrix, centre_of_buoyancy, damping_matrix
+from urblc.compile.thrusters import Allocation, ThrusterParams, allocation
+from urblc.schema.vehicle import LoadedVehicle, Thruster
+
+
+@dataclass(frozen=True)
+class CompiledVehicle:
+    """Everything a run needs; serialisable (see ``urblc.compile.artifact``)."""
+
+    name: str
+    description: str
+    model: Any  # pinocchio.Model: free-flyer root + one revolute joint per rotor
+    fluid_density: float  # [kg/m³]
+    gravity: float  # [m/s²]
+    links: list[LinkField]
+    unmodelled_links: list[str]  # links with mass but no hydrodynamics entry
+    damping: np.ndarray  # 6×6, field drag wrench at the root = −D ν
+    buoyancy: np.ndarray  # 6×3, buoyancy wrench at the root = K e
+    mass: float  # [kg] including rotors
+    cg: np.ndarray  # [m] centre of gravity, root frame
+    thruster_names: list[str]
+    thrusters: ThrusterParams
+    thruster_axes: np.ndarray  # n×3 unit thrust axes, root frame
+    thruster_positions: np.ndarray  # n×3 rotor centres, root frame [m]
+    step: float  # [s] default integrator step
+    control_period: float  # [s]
+    output_period: float  # [s]
+    initial_position: np.ndarray  # [m]
+    initial_rpy: np.ndarray  # [rad]
+    urdf_text: str
+    source: str  # overlay path, for messages
+    profiles_dir: str
+    allocation: Allocation = field(init=False)
+
+    def __post_init__(self) -> None:
+        alloc = allocation(self.thrusters, self.thruster_axes, self.thruster_positions, self.cg)
+        object.__setattr__(self, "allocation", alloc)
+
+    @property
+    def volume(self) -> float:
+        """Total displaced volume [m³]."""
+        return float(sum(link.volume for link in self.links))
+
+    @property
+    def cb(self) -> np.ndarray:
+        """Centre of buoyancy [m], root frame."""
+        return centre_of_buoyancy(self.links)
+
+    @property
+    def net_buoyancy(self) -> float:
+        """Buoyancy minus weight [N]; positive floats up."""
+        return (self.fluid_density * self.volume - self.mass) * self.gravity
+
+
+def _thruster_params(thrusters: list[Thruster]) -> ThrusterParams:
+    def col(get) -> np.ndarray:
+        return np.array([float(get(t)) for t in thrusters], dtype=float)
+
+    return ThrusterParams(
+        resistance=col(lambda t: t.motor.resistance),
+        inductance=col(lambda t: t.motor.inductance),
+        constant=col(lambda t: t.motor.constant),
+        k_m=col(lambda t: t.propeller.k_m),
+        k_r=col(lambda t: t.propeller.k_r),
+        k_loss=col(lambda t: t.propeller.k_loss),
+        efficiency=col(lambda t: t.propeller.efficiency),
+        inertia=col(lambda t: t.rotor.inertia),
+        damping=col(lambda t: t.rotor.damping),
+        voltage=col(lambda t: t.supply.voltage),
+        lag=col(lambda t: t.supply.lag),
+        direction=col(lambda t: t.direction),
+    )
+
+
+def compile_vehicle(loaded: LoadedVehicle) -> CompiledVehicle:
+    """Validate the overlay against the URDF and build the model and its force terms."""
+    import pinocchio as pin
+
+    from urblc.compile.urdf import build_model, link_placement, read_urdf
+
+    spec, lines = loaded.spec, loaded.lines
+    info = read_urdf(loaded.urdf_path)
+    model = build_model(info, spec.water.gravity)
+
+    def placement(link: str, loc: tuple):
+        return link_placement(
+            model, info.path, link, ".".join(map(str, loc)), lines.line_of(loc), loaded.path
+        )
+
+    links: list[LinkField] = []
+    for name, hydro in spec.links.items():
+        X = placement(name, ("links", name))
+        inertial = info.links[name]
+        com = X.act(inertial.com)
+        volume = hydro.volume if hydro.volume is not None else inertial.mass / hydro.density
+        cob = com if hydro.center_of_buoyancy is None else X.act(np.array(hydro.center_of_buoyancy))
+        links.append(
+            LinkField(
+                name=name,
+                mass=inertial.mass,
+                volume=float(volume),
+                com=np.array(com),
+                cob=np.array(cob),
+                drag=hydro.drag_coefficient * hydro.drag_area,
+                rotational_drag=hydro.rotational_drag,
+            )
+        )
+    unmodelled = [
+        name for name, inertial in info.links.items() if inertial.mass > 0 and name not in spec.links
+    ]
+
+    names = list(spec.thrusters)
+    axes = np.zeros((len(names), 3))
+    positions = np.zeros((len(names), 3))
+    for j, (name, thruster) in enumerate(spec.thrusters.items()):
+        X = placement(thruster.link, ("thrusters", name, "link"))
+        axes[j] = X.rotation @ np.array(thruster.axis)
+        positions[j] = X.act(np.array(thruster.position))
+        n = axes[j]
+        J = thruster.rotor.inertia
+        inertia = J * np.outer(n, n) + 0.5 * J * (np.eye(3) - np.outer(n, n))  # a thin disc
+        jid = model.addJoint(
+            1, pin.JointModelRevoluteUnaligned(n), pin.SE3(np.eye(3), positions[j]), f"{name}_rotor"
+        )
+        model.appendBodyToJoint(jid, pin.Inertia(0.0, np.zeros(3), inertia), pin.SE3.Identity())
+        model.addJointFrame(jid)
+    data = model.createData()
+    q0 = pin.neutral(model)
+    cg = np.array(pin.centerOfMass(model, data, q0))
+    mass = float(data.mass[0])
+
+    sim = spec.simulation
+    return CompiledVehicle(
+        name=spec.name,
+        description=spec.description,
+        model=model,
+        fluid_density=spec.water.density,
+        gravity=spec.water.gravity,
+        links=links,
+        unmodelled_links=unmodelled,
+        damping=damping_matrix(links),
+        buoyancy=buoyancy_matrix(links, spec.water.density, spec.water.gravity),
+        mass=mass,
+        cg=cg,
+        thruster_names=names,
+        thrusters=_thruster_params(list(spec.thrusters.values())),
+        thruster_axes=axes,
+        thruster_positions=positions,
+        step=sim.step,
+        control_period=sim.control_period,
+        output_period=sim.output_period,
+        initial_position=np.array(spec.initial.position),
+        initial_rpy=np.array(spec.initial.rpy),
+        urdf_text=info.text,
+        source=str(loaded.path),
+        profiles_dir=str(loaded.profiles_dir),
+    )
+
+
+def compile_path(path: Path | str) -> CompiledVehicle:
+    """Load an overlay file and compile it."""
+    from urblc.schema.vehicle import load_vehicle
+
+    return compile_vehicle(load_vehicle(path))

@@ -1,0 +1,1 @@
+"""Force models, dynamics, the integrator, command sources and recorders."""

@@ -1,0 +1,138 @@
+"""Command profiles: timed segments of per-thruster commands or 6-DOF demands.
+
+```yaml
+description: forward at half demand
+segments:
+  - duration: 2            # [s]
+    demand: {surge: [0, 0.5]}   # a ramp from 0 to 0.5 over the segment
+  - duration: 58
+    demand: {surge: 0.5}        # constant
+```
+Demands are normalised: 1 is the largest pure wrench the thrusters can give on that axis.
+Per-thruster commands ``thrusters: {name: u}`` are in [−1, 1] (voltage = u · supply).
+After the last segment every command is zero.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated
+
+import numpy as np
+from pydantic import Field, model_validator
+
+from urblc.errors import SpecError
+from urblc.schema.vehicle import Frozen
+from urblc.schema.yamlio import LineMap, load_yaml, validate
+
+AXES = ("surge", "sway", "heave", "roll", "pitch", "yaw")
+
+Unit = Annotated[float, Field(ge=-1.0, le=1.0, allow_inf_nan=False)]
+Value = Unit | tuple[Unit, Unit]
+
+
+class Demand(Frozen):
+    """Normalised 6-DOF demand in the body frame (FLU): each in [−1, 1], or [from, to] ramps."""
+
+    surge: Value = Field(0.0, description="forward (+x) [1]")
+    sway: Value = Field(0.0, description="left (+y) [1]")
+    heave: Value = Field(0.0, description="up (+z) [1]")
+    roll: Value = Field(0.0, description="about +x [1]")
+    pitch: Value = Field(0.0, description="about +y (nose down) [1]")
+    yaw: Value = Field(0.0, description="about +z (to the left) [1]")
+
+
+class Segment(Frozen):
+    """A time slice with constant or linearly ramped commands."""
+
+    duration: float = Field(gt=0, allow_inf_nan=False, description="length of the segment [s]")
+    demand: Demand | None = Field(None, description="6-DOF demand, through the allocation")
+    thrusters: dict[str, Value] | None = Field(
+        None, description="per-thruster commands u ∈ [−1, 1] by thruster name (others 0)"
+    )
+
+    @model_validator(mode="after")
+    def _one_kind(self) -> Segment:
+        if (self.demand is None) == (self.thrusters is None):
+            raise ValueError("give exactly one of 'demand' or 'thrusters'")
+        return self
+
+
+class ProfileSpec(Frozen):
+    """A whole profile file."""
+
+    description: str = Field("", description="free text")
+    duration: float | None = Field(
+        None, gt=0, allow_inf_nan=False, description="default run length [s]; default: the segments"
+    )
+    segments: list[Segment] = Field(min_length=1, description="segments in time order")
+
+
+@dataclass(frozen=True)
+class LoadedProfile:
+    """A validated profile and where it came from."""
+
+    spec: ProfileSpec
+    path: Path
+    lines: LineMap
+
+    @property
+    def name(self) -> str:
+        """Profile name: the file stem."""
+        return self.path.stem
+
+    @property
+    def duration(self) -> float:
+        """Run length [s] the profile asks for."""
+        if self.spec.duration is not None:
+            return self.spec.duration
+        return float(sum(seg.duration for seg in self.spec.segments))
+
+    def check_thrusters(self, names: list[str]) -> None:
+        """Every thruster named in the profile must exist on the vehicle."""
+        for i, seg in enumerate(self.spec.segments):
+            for name in seg.thrusters or {}:
+                if name not in names:
+                    raise self.lines.error(
+                        ("segments", i, "thrusters", name),
+                        f"no thruster '{name}' on this vehicle; thrusters are: {', '.join(names)}",
+                    )
+
+    def sample(self, times: np.ndarray, names: list[str]) -> tuple[np.ndarray, np.ndarray]:
+        """Commands at ``times``: (demand [len, 6], thruster commands [len, n]).
+
+        A segment contributes either a demand or thruster commands; the other is zero.
+        Segment boundaries belong to the later segment.
+        """
+        self.check_thrusters(names)
+        demand = np.zeros((len(times), 6))
+        direct = np.zeros((len(times), len(names)))
+        start = 0.0
+        for seg in self.spec.segments:
+            end = start + seg.duration
+            mask = (times >= start - 1e-12) & (times < end - 1e-12)
+            frac = (times[mask] - start) / seg.duration
+            if seg.demand is not None:
+                for j, axis in enumerate(AXES):
+                    demand[mask, j] = _ramp(getattr(seg.demand, axis), frac)
+            else:
+                for name, value in (seg.thrusters or {}).items():
+                    direct[mask, names.index(name)] = _ramp(value, frac)
+            start = end
+        return demand, direct
+
+
+def _ramp(value: float | tuple[float, float], frac: np.ndarray) -> np.ndarray:
+    if isinstance(value, tuple):
+        return value[0] + (value[1] - value[0]) * frac
+    return np.full(frac.shape, float(value))
+
+
+def load_profile(path: Path | str) -> LoadedProfile:
+    """Read and validate a profile file."""
+    path = Path(path)
+    data, lines = load_yaml(path)
+    if not isinstance(data, dict):
+        raise SpecError(path, None, "expected a mapping with 'segments' at the top level", 1)
+    return LoadedProfile(validate(ProfileSpec, data, lines), path, lines)

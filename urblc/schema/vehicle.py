@@ -1,0 +1,237 @@
+"""The vehicle overlay: water, per-link hydrodynamics, thrusters, simulation settings.
+
+Every field carries its unit in its description; unknown keys are errors. The format is
+documented for users in ``docs/vehicle-format.md``.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from urblc.errors import SpecError
+from urblc.schema.yamlio import KeyPath, LineMap, load_yaml, validate
+
+Vec3 = tuple[float, float, float]
+Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+
+
+class Frozen(BaseModel):
+    """Base for every schema object: immutable, no unknown keys, no NaN."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+class Water(Frozen):
+    """The fluid the vehicle is in."""
+
+    density: Positive = Field(1000.0, description="fluid density [kg/m³]")
+    gravity: Positive = Field(9.81, description="gravitational acceleration, along world −z [m/s²]")
+
+
+class LinkHydro(Frozen):
+    """Field terms of one URDF link (paper eq. 1-3): buoyancy, linear and rotational drag."""
+
+    density: Positive | None = Field(
+        None, description="mean density of the link [kg/m³]; volume = mass / density"
+    )
+    volume: NonNegative | None = Field(None, description="displaced volume [m³]")
+    center_of_buoyancy: Vec3 | None = Field(
+        None,
+        description="centre of buoyancy in the link frame [m]; default: the link's centre of mass",
+    )
+    drag_area: NonNegative = Field(0.0, description="cross-sectional area A of eq. 2 [m²]")
+    drag_coefficient: NonNegative = Field(
+        0.0, description="linear drag coefficient ν of eq. 2 [N·s/m³]: force = −ν A v"
+    )
+    rotational_drag: NonNegative = Field(
+        0.0, description="rotational drag coefficient k of eq. 3 [N·m·s/rad]: torque = −k ω"
+    )
+
+    @model_validator(mode="after")
+    def _one_of_density_volume(self) -> LinkHydro:
+        if (self.density is None) == (self.volume is None):
+            raise ValueError("give exactly one of 'density' [kg/m³] or 'volume' [m³]")
+        return self
+
+
+class Motor(Frozen):
+    """DC motor driving a rotor (paper section 2.3)."""
+
+    resistance: Positive = Field(description="armature resistance R [Ω]")
+    inductance: Positive = Field(
+        description="armature inductance L [H] (use a small value, e.g. 1e-5, to neglect it)"
+    )
+    constant: Positive = Field(description="motor constant k = k_t = k_e [N·m/A = V·s/rad]")
+
+
+class Propeller(Frozen):
+    """Propeller constants of eq. 8 and 10."""
+
+    k_m: NonNegative = Field(description="thrust constant k_m [kg]")
+    k_r: Positive = Field(description="rotor speed to axial speed ratio k_r [m/rad]")
+    k_loss: NonNegative = Field(description="rotational loss coefficient k_loss [N·m·s/rad]")
+    efficiency: float = Field(gt=0, le=1, description="power-balance efficiency η [1]")
+
+
+class Rotor(Frozen):
+    """The spinning part, added by the compiler as a revolute joint."""
+
+    inertia: Positive = Field(description="rotor inertia about its axis [kg·m²]")
+    damping: NonNegative = Field(
+        0.0, description="viscous damper between rotor and housing [N·m·s/rad]"
+    )
+
+
+class Supply(Frozen):
+    """How a command u ∈ [−1, 1] becomes a motor voltage."""
+
+    voltage: Positive = Field(description="supply (battery) voltage; V_target = u · voltage [V]")
+    lag: Positive = Field(description="time constant of the first-order command lag [s]")
+
+
+class Thruster(Frozen):
+    """One thruster: housing link, rotor pose, mounting direction and its constants."""
+
+    link: str = Field(description="URDF link of the housing; thrust and reactions act on it")
+    position: Vec3 = Field(
+        (0.0, 0.0, 0.0), description="rotor centre in the housing link frame [m]"
+    )
+    axis: Vec3 = Field(
+        description="thrust direction for a positive command, in the link frame [1] (normalised)"
+    )
+    direction: Literal[1, -1] = Field(
+        description="b_dir: +1 if the rotor spins about +axis for positive thrust, −1 if reversed"
+    )
+    motor: Motor
+    propeller: Propeller
+    rotor: Rotor
+    supply: Supply
+
+    @field_validator("axis")
+    @classmethod
+    def _unit_axis(cls, axis: Vec3) -> Vec3:
+        norm = math.sqrt(sum(c * c for c in axis))
+        if norm < 1e-9:
+            raise ValueError("axis must be a non-zero vector")
+        return (axis[0] / norm, axis[1] / norm, axis[2] / norm)
+
+
+class Simulation(Frozen):
+    """Default time steps of a run (the CLI may override them)."""
+
+    step: Positive = Field(0.01, description="integrator step [s]; divides control_period")
+    control_period: Positive = Field(
+        0.01, description="commands are sampled and held for this period [s]"
+    )
+    output_period: Positive = Field(0.05, description="one CSV row per this period [s]")
+
+
+class InitialPose(Frozen):
+    """Where a run starts, at rest."""
+
+    position: Vec3 = Field((0.0, 0.0, 0.0), description="position in the world (ENU) [m]")
+    rpy: Vec3 = Field((0.0, 0.0, 0.0), description="roll, pitch, yaw (fixed axes x-y-z) [rad]")
+
+
+class Defaults(Frozen):
+    """Entries merged under every link / thruster before validation."""
+
+    link: dict[str, Any] = Field(default_factory=dict, description="defaults of every links.* entry")
+    thruster: dict[str, Any] = Field(
+        default_factory=dict, description="defaults of every thrusters.* entry"
+    )
+
+
+class VehicleSpec(Frozen):
+    """A whole overlay file."""
+
+    name: str = Field(description="vehicle name")
+    description: str = Field("", description="free text")
+    urdf: str = Field(description="path of the URDF, relative to this file")
+    water: Water = Field(default_factory=Water)
+    defaults: Defaults = Field(default_factory=Defaults)
+    links: dict[str, LinkHydro] = Field(
+        default_factory=dict, description="hydrodynamics per URDF link name"
+    )
+    thrusters: dict[str, Thruster] = Field(
+        default_factory=dict, description="thrusters by name, in numbering order"
+    )
+    simulation: Simulation = Field(default_factory=Simulation)
+    initial: InitialPose = Field(default_factory=InitialPose)
+    profiles: str = Field("profiles", description="folder of command profiles, relative to this file")
+
+
+@dataclass(frozen=True)
+class LoadedVehicle:
+    """A validated overlay with where it came from (for resolving paths and pointing at lines)."""
+
+    spec: VehicleSpec
+    path: Path
+    lines: LineMap
+
+    @property
+    def urdf_path(self) -> Path:
+        """Absolute path of the URDF."""
+        return (self.path.parent / self.spec.urdf).resolve()
+
+    @property
+    def profiles_dir(self) -> Path:
+        """Absolute path of the profile folder."""
+        return (self.path.parent / self.spec.profiles).resolve()
+
+
+def _merge(defaults: Any, entry: Any, lines: LineMap, dloc: KeyPath, eloc: KeyPath) -> Any:
+    """Deep-merge ``entry`` over ``defaults``; keys taken from defaults keep their lines."""
+    if not isinstance(defaults, dict) or not isinstance(entry, dict):
+        return copy.deepcopy(entry)
+    out = dict(entry)
+    for key, value in defaults.items():
+        if key in entry:
+            out[key] = _merge(value, entry[key], lines, (*dloc, key), (*eloc, key))
+        else:
+            out[key] = copy.deepcopy(value)
+            for loc, line in list(lines.lines.items()):
+                if loc[: len(dloc) + 1] == (*dloc, key):
+                    lines.lines.setdefault((*eloc, *loc[len(dloc) :]), line)
+    return out
+
+
+def load_vehicle(path: Path | str) -> LoadedVehicle:
+    """Read and validate a vehicle overlay."""
+    path = Path(path)
+    data, lines = load_yaml(path)
+    if not isinstance(data, dict):
+        raise SpecError(path, None, "expected a mapping of vehicle keys at the top level", 1)
+    defaults = data.get("defaults", {})
+    if isinstance(defaults, dict):
+        for section, target in (("link", "links"), ("thruster", "thrusters")):
+            base = defaults.get(section, {})
+            entries = data.get(target)
+            if isinstance(base, dict) and isinstance(entries, dict):
+                data[target] = {
+                    name: _merge(base, entry, lines, ("defaults", section), (target, name))
+                    for name, entry in entries.items()
+                }
+    spec = validate(VehicleSpec, data, lines)
+    sim = spec.simulation
+    ratio = sim.control_period / sim.step
+    if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
+        raise lines.error(
+            ("simulation", "step"),
+            f"step {sim.step} s must divide control_period {sim.control_period} s",
+        )
+    ratio = sim.output_period / sim.control_period
+    if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
+        raise lines.error(
+            ("simulation", "output_period"),
+            f"output_period {sim.output_period} s must be a multiple of control_period "
+            f"{sim.control_period} s",
+        )
+    return LoadedVehicle(spec, path, lines)

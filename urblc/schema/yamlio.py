@@ -1,0 +1,157 @@
+"""Safe YAML loading that remembers the line of every mapping key and sequence item.
+
+``load_yaml`` returns plain dicts/lists plus a ``LineMap`` from key paths to line numbers,
+so that validation errors found later (by pydantic or by the compiler) can point at the
+line a user must edit.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import BaseModel, ValidationError
+
+from urblc.errors import SpecError
+
+KeyPath = tuple[str | int, ...]
+
+
+@dataclass
+class LineMap:
+    """Line numbers (1-based) of every key path seen while loading a YAML file."""
+
+    path: Path
+    lines: dict[KeyPath, int] = field(default_factory=dict)
+
+    def line_of(self, loc: Sequence[str | int]) -> int | None:
+        """Line of the deepest known prefix of ``loc``."""
+        loc = tuple(loc)
+        while loc:
+            if loc in self.lines:
+                return self.lines[loc]
+            loc = loc[:-1]
+        return self.lines.get((), None)
+
+    def error(self, loc: Sequence[str | int], message: str) -> SpecError:
+        """A ``SpecError`` pointing at ``loc`` in this file."""
+        return SpecError(self.path, dotted(loc), message, self.line_of(loc))
+
+
+def dotted(loc: Sequence[str | int]) -> str:
+    """``('thrusters', 't1', 'axis', 0)`` -> ``thrusters.t1.axis[0]``."""
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += ("." if out else "") + str(part)
+    return out
+
+
+class _LineLoader(yaml.SafeLoader):
+    """SafeLoader that records node lines; rejects duplicate keys."""
+
+
+def _construct_tree(loader: _LineLoader, node: yaml.Node, loc: KeyPath, lines: dict) -> Any:
+    lines.setdefault(loc, node.start_mark.line + 1)
+    if isinstance(node, yaml.MappingNode):
+        loader.flatten_mapping(node)
+        out: dict[str, Any] = {}
+        for key_node, value_node in node.value:
+            key = loader.construct_object(key_node, deep=True)
+            if not isinstance(key, str | int | float | bool):
+                raise SpecError(
+                    loader.name, None, "mapping keys must be plain names", key_node.start_mark.line + 1
+                )
+            skey = str(key)
+            if skey in out:
+                raise SpecError(
+                    loader.name,
+                    dotted((*loc, skey)),
+                    "duplicate key",
+                    key_node.start_mark.line + 1,
+                )
+            lines[(*loc, skey)] = key_node.start_mark.line + 1
+            out[skey] = _construct_tree(loader, value_node, (*loc, skey), lines)
+        return out
+    if isinstance(node, yaml.SequenceNode):
+        return [
+            _construct_tree(loader, item, (*loc, i), lines) for i, item in enumerate(node.value)
+        ]
+    return loader.construct_object(node, deep=True)
+
+
+def load_yaml(path: Path) -> tuple[Any, LineMap]:
+    """Load one YAML document safely; errors become one-line ``SpecError``s."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise SpecError(path, None, "file not found") from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise SpecError(path, None, f"cannot read file ({err})") from None
+    lines: dict[KeyPath, int] = {}
+    loader = _LineLoader(text)
+    loader.name = str(path)
+    try:
+        node = loader.get_single_node()
+        data = {} if node is None else _construct_tree(loader, node, (), lines)
+    except yaml.MarkedYAMLError as err:
+        mark = err.problem_mark or err.context_mark
+        line = mark.line + 1 if mark is not None else None
+        problem = err.problem or "invalid YAML"
+        raise SpecError(path, None, f"invalid YAML: {problem}", line) from None
+    except yaml.YAMLError as err:
+        raise SpecError(path, None, f"invalid YAML: {err}") from None
+    finally:
+        loader.dispose()
+    return data, LineMap(path, lines)
+
+
+def _describe(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def validate(model: type[BaseModel], data: Any, lines: LineMap, loc: KeyPath = ()) -> Any:
+    """Validate ``data`` with a pydantic model; the first error becomes a ``SpecError``."""
+    try:
+        return model.model_validate(data)
+    except ValidationError as err:
+        first = err.errors(include_url=False)[0]
+        eloc = (*loc, *first["loc"])
+        kind = first["type"]
+        if kind == "extra_forbidden":
+            parent = model
+            for part in first["loc"][:-1]:
+                parent = _field_model(parent, part) or parent
+            valid = ", ".join(sorted(parent.model_fields)) if parent is not None else ""
+            msg = f"unknown key; valid keys here are: {valid}"
+        elif kind == "missing":
+            msg = "required key is missing"
+        elif kind == "model_type" or kind == "dict_type":
+            msg = f"expected a mapping, got {_describe(first.get('input'))}"
+        else:
+            detail = first["msg"]
+            if detail.startswith("Value error, "):
+                detail = detail[len("Value error, ") :]
+            msg = f"{detail} (got {_describe(first.get('input'))})"
+        raise lines.error(eloc, msg) from None
+
+
+def _field_model(model: type[BaseModel] | None, part: str | int) -> type[BaseModel] | None:
+    """The sub-model a field of ``model`` holds (for listing its valid keys)."""
+    if model is None or isinstance(part, int) or part not in model.model_fields:
+        return None
+    ann = model.model_fields[part].annotation
+    for candidate in (ann, *getattr(ann, "__args__", ())):
+        if isinstance(candidate, type) and issubclass(candidate, BaseModel):
+            return candidate
+        for inner in getattr(candidate, "__args__", ()):
+            if isinstance(inner, type) and issubclass(inner, BaseModel):
+                return inner
+    return None

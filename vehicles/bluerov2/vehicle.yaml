@@ -1,0 +1,108 @@
+# BlueROV2 (Blue Robotics), built from its parts as the URBL paper builds it.
+#
+# Sources
+#   masses, densities ........ paper Appendix A ("Developing a Framework for Modeling Underwater
+#                              Vehicles in Modelica"); counts as in the URBL template: 4 top
+#                              plates each with its fairing + foam, 4 lumens, 6 thrusters, plus
+#                              5 lead ballast weights (one is listed; the kit ships several) so
+#                              that the vehicle is slightly positively buoyant (+0.19 kg).
+#   geometry, thruster poses . public Gazebo BlueROV2 models (see urdf/bluerov2.urdf, generated
+#                              by tools/make_bluerov2_urdf.py); numbering of the paper's Fig. 9.
+#   T200 motor/propeller ..... the paper's model (section 2.3) with constants scaled to the real
+#                              T200 from Blue Robotics' 16 V bollard data (shared data file, full
+#                              forward at 1900 µs: 3465 rpm, 24.3 A, 5.25 kgf), assuming 270 W of
+#                              the 389 W reach the shaft and zero thrust at 4.5 m/s advance:
+#                                k_m·k_r = F/ω² = 3.95e-4 kg·m, k_r = 4.5 m/s / 361 rad/s,
+#                                k_loss = 270 W / ω² , k = k_loss·ω / i, R = (16 V − k ω) / i.
+#                              This model then predicts 361 rad/s, 24.2 A and 5.30 kgf at 16 V.
+#                              URBL's own T200 record (k = 1 V·s/rad, k_r = 1 m, k_loss = 1) spins
+#                              the rotor at 12 rad/s, so its load torques are ~30 times a real
+#                              T200's (0.8 N·m per newton of thrust) and would roll the vehicle
+#                              over; its rotor inertia (1e-6 kg·m²), efficiency (0.4), 14.8 V
+#                              supply and 0.1 s command lag are kept. Inductance 1e-4 H (a T200
+#                              winding is tens of µH; URBL's 0.077 H would add a second lag).
+#                              A least-squares calibration against the whole curve is issue #5.
+#   drag ..................... areas: mean of each part's three projected areas (from its
+#                              shape). ν = 115 N·s/m³ for every part, chosen so that the vehicle's
+#                              aggregated translational damping (ν·ΣA ≈ 31 N·s/m) equals the
+#                              secant at 1.5 m/s of Wu (2018)'s surge damping, X_u + X_u|u|·1.5 m/s
+#                              = 4.03 + 27.3 N·s/m. URBL's own ν/A values describe its
+#                              schematic 1 m frame and give ~2.5 N·s/m.
+#   rotational drag k ........ 0.001 N·m·s/rad per part: the rotational damping of the frame
+#                              comes mostly from the translational drag of parts away from the
+#                              centre (≈ 0.5 N·m·s/rad). URBL uses k = 10000 on the top plates
+#                              and enclosures, which freezes rotation (a 20 µs time constant).
+#   thruster axes ............ paper Fig. 9 numbering; horizontal axes as in its Fig. 12 (diagonal
+#                              pairs 1/4 and 2/3 parallel: the X of the vectored frame), motor
+#                              direction −1 on 2, 4 and 5 as in URBL, so that the propellers'
+#                              reaction torques cancel in surge, sway and heave.
+name: bluerov2
+description: BlueROV2 (standard, 6 thrusters) from the URBL paper's parts
+urdf: ../../urdf/bluerov2.urdf
+profiles: profiles
+
+water:
+  density: 1000.0   # [kg/m³] fresh water, as URBL's WaterField
+  gravity: 9.81     # [m/s²]
+
+defaults:
+  link:
+    drag_coefficient: 115.0  # ν [N·s/m³]
+    rotational_drag: 0.001   # k [N·m·s/rad]
+  thruster:
+    direction: 1
+    motor: {resistance: 0.2008, inductance: 1.0e-4, constant: 0.0308}
+    propeller: {k_m: 0.0316, k_r: 0.0125, k_loss: 0.00207, efficiency: 0.4}
+    rotor: {inertia: 1.0e-6, damping: 0.0}
+    supply: {voltage: 14.8, lag: 0.1}
+
+links:
+  # HDPE frame, 970 kg/m³
+  bottom_plate: {density: 970.0, drag_area: 0.0300}
+  side_plate_left: {density: 970.0, drag_area: 0.0376}
+  side_plate_right: {density: 970.0, drag_area: 0.0376}
+  top_plate_front_left: {density: 970.0, drag_area: 0.0048}
+  top_plate_front_right: {density: 970.0, drag_area: 0.0048}
+  top_plate_rear_left: {density: 970.0, drag_area: 0.0048}
+  top_plate_rear_right: {density: 970.0, drag_area: 0.0048}
+  # fairing + polyurethane foam
+  fairing_front_left: {density: 288.0, drag_area: 0.0073}
+  fairing_front_right: {density: 288.0, drag_area: 0.0073}
+  fairing_rear_left: {density: 288.0, drag_area: 0.0073}
+  fairing_rear_right: {density: 288.0, drag_area: 0.0073}
+  # enclosures
+  electronics_enclosure: {density: 925.0, drag_area: 0.0296}
+  battery_enclosure: {density: 830.0, drag_area: 0.0211}
+  # lead ballast, 11.34 g/cm³
+  ballast_1: {density: 11340.0, drag_area: 0.0008}
+  ballast_2: {density: 11340.0, drag_area: 0.0008}
+  ballast_3: {density: 11340.0, drag_area: 0.0008}
+  ballast_4: {density: 11340.0, drag_area: 0.0008}
+  ballast_5: {density: 11340.0, drag_area: 0.0008}
+  # lights
+  lumen_1: {density: 1000.0, drag_area: 0.0010}
+  lumen_2: {density: 1000.0, drag_area: 0.0010}
+  lumen_3: {density: 1000.0, drag_area: 0.0010}
+  lumen_4: {density: 1000.0, drag_area: 0.0010}
+  # T200 housings, 1.88 g/cm³
+  thruster_1: {density: 1880.0, drag_area: 0.0100}
+  thruster_2: {density: 1880.0, drag_area: 0.0100}
+  thruster_3: {density: 1880.0, drag_area: 0.0100}
+  thruster_4: {density: 1880.0, drag_area: 0.0100}
+  thruster_5: {density: 1880.0, drag_area: 0.0100}
+  thruster_6: {density: 1880.0, drag_area: 0.0100}
+
+# Paper Fig. 9: 1-4 vectored at 45° in the horizontal plane (1 front right, 2 front left,
+# 3 rear right, 4 rear left), 5 right and 6 left vertical.
+thrusters:
+  t1: {link: thruster_1, axis: [0.7071068, 0.7071068, 0.0], direction: 1}
+  t2: {link: thruster_2, axis: [0.7071068, -0.7071068, 0.0], direction: -1}
+  t3: {link: thruster_3, axis: [0.7071068, -0.7071068, 0.0], direction: 1}
+  t4: {link: thruster_4, axis: [0.7071068, 0.7071068, 0.0], direction: -1}
+  t5: {link: thruster_5, axis: [0.0, 0.0, 1.0], direction: -1}
+  t6: {link: thruster_6, axis: [0.0, 0.0, 1.0], direction: 1}
+
+simulation:
+  step: 0.01            # [s]
+  control_period: 0.01  # [s]
+  output_period: 0.05   # [s]
