@@ -102,27 +102,51 @@ class System:
         return inv
 
     def w_factors(self, q: np.ndarray, y: np.ndarray, gh: float) -> tuple:
-        """Per-step pieces of W: the rotor/motor 2×2 blocks depend on the axial speed."""
+        """Per-step pieces of W = I − γh J̃.
+
+        J̃ is block lower-triangular: body twist ν (field damping, constant), then per
+        thruster the rotor speed ω and current i (a 2×2 block, coupled by the motor constant)
+        with their exact couplings to ν (through the axial speed v_a) and to the lagged
+        voltage V. Keeping every coupling *into* the stiff rows exact is what keeps the
+        method second order when those rows are stiff (algebraic in the limit).
+        """
         p = self.prop
-        va = p.G @ y[:6]
-        a = gh * p.speed_coefficient(va) / p.J  # rotor: ∂ω̇/∂ω = −c/J
-        b = gh * p.R / p.L  # current: ∂i̇/∂i = −R/L
-        cj = gh * p.dir * p.k / p.J  # ∂ω̇/∂i
-        cl = gh * p.dir * p.k / p.L  # −∂i̇/∂ω
+        nu = y[:6]
+        s = p.dir * y[6 : self.nv]
+        va = p.G @ nu
+        inv_j = 1.0 / p.J
+        a = gh * p.speed_coefficient(va) * inv_j  # −∂ω̇/∂ω · γh
+        b = gh * p.R / p.L  # −∂i̇/∂i · γh
+        cj = gh * p.dir * p.k * inv_j  # ∂ω̇/∂i · γh
+        cl = gh * p.dir * p.k / p.L  # −∂i̇/∂ω · γh
         det = (1.0 + a) * (1.0 + b) + cj * cl
-        return (self.body_w_inverse(gh), a, b, cj, cl, det, 1.0 / (1.0 + gh / p.lag))
+        # ∂ω̇/∂ν · γh = direction · ∂τ_load/∂v_a / J · G
+        c_nu = (gh * p.dir * inv_j * (-p.km_eta * (p.kr * s - 2.0 * va)))[:, None] * p.G
+        return (
+            self.body_w_inverse(gh),
+            1.0 + a,
+            1.0 + b,
+            cj,
+            cl,
+            1.0 / det,
+            c_nu,
+            gh / p.L,
+            1.0 / (1.0 + gh / p.lag),
+        )
 
     def solve_w(self, factors: tuple, r: np.ndarray) -> np.ndarray:
-        """Solve W k = r with the block-diagonal W of ``w_factors``."""
-        winv, a, b, cj, cl, det, vfac = factors
+        """Solve W k = r by block forward substitution (see ``w_factors``)."""
+        winv, one_a, one_b, cj, cl, inv_det, c_nu, gh_l, vfac = factors
         nv, n = self.nv, self.n
         k = np.empty_like(r)
-        k[:6] = winv @ r[:6]
-        rw = r[6:nv]
-        ri = r[nv : nv + n]
-        k[6:nv] = ((1.0 + b) * rw + cj * ri) / det
-        k[nv : nv + n] = ((1.0 + a) * ri - cl * rw) / det
-        k[nv + n :] = r[nv + n :] * vfac
+        k_nu = winv @ r[:6]
+        k[:6] = k_nu
+        k_v = r[nv + n :] * vfac
+        k[nv + n :] = k_v
+        rw = r[6:nv] + c_nu @ k_nu
+        ri = r[nv : nv + n] + gh_l * k_v
+        k[6:nv] = (one_b * rw + cj * ri) * inv_det
+        k[nv : nv + n] = (one_a * ri - cl * rw) * inv_det
         return k
 
     # --- outputs --------------------------------------------------------------------------

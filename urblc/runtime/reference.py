@@ -1,0 +1,81 @@
+"""A tight-tolerance reference solution with SciPy's Radau (for tests and benchmarks only).
+
+The same equations as ``System.rhs``, with the configuration written as an unconstrained
+vector (position, quaternion — renormalised on use — and rotor angles) so that a general
+stiff solver can integrate it. Commands are held over each control period, as in a run.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from urblc.runtime.dynamics import System
+
+
+def _quat_rotate(quat: np.ndarray, vec: np.ndarray) -> np.ndarray:
+    x, y, z, w = quat
+    qv = np.array([x, y, z])
+    t = 2.0 * np.cross(qv, vec)
+    return vec + w * t + np.cross(qv, t)
+
+
+def _configuration(system: System, Y: np.ndarray) -> np.ndarray:
+    q = np.empty(system.nq)
+    q[:3] = Y[:3]
+    quat = Y[3:7]
+    q[3:7] = quat / np.linalg.norm(quat)
+    q[7:] = Y[7 : 7 + system.n]
+    return q
+
+
+def reference_run(
+    system: System,
+    q0: np.ndarray,
+    y0: np.ndarray,
+    command: Callable[[float], np.ndarray],
+    control_period: float,
+    duration: float,
+    rtol: float = 1e-10,
+    atol: float = 1e-11,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Integrate to ``duration``; return (q, y) at every control period boundary."""
+    from scipy.integrate import solve_ivp
+
+    n = system.n
+
+    def f(u: np.ndarray) -> Callable[[float, np.ndarray], np.ndarray]:
+        def rhs(t: float, Y: np.ndarray) -> np.ndarray:
+            q = _configuration(system, Y)
+            y = Y[7 + n :]
+            dy = system.rhs(q, y, u, t)
+            quat = q[3:7]
+            omega = y[3:6]
+            x, yq, z, w = quat
+            dquat = 0.5 * np.array(
+                [
+                    w * omega[0] + yq * omega[2] - z * omega[1],
+                    w * omega[1] + z * omega[0] - x * omega[2],
+                    w * omega[2] + x * omega[1] - yq * omega[0],
+                    -(x * omega[0] + yq * omega[1] + z * omega[2]),
+                ]
+            )
+            return np.concatenate((_quat_rotate(quat, y[:3]), dquat, y[6 : 6 + n], dy))
+
+        return rhs
+
+    Y = np.concatenate((q0[:7], q0[7:], y0))
+    steps = round(duration / control_period)
+    qs, ys = [q0.copy()], [y0.copy()]
+    for k in range(steps):
+        t0 = k * control_period
+        sol = solve_ivp(
+            f(command(t0)), (t0, t0 + control_period), Y, method="Radau", rtol=rtol, atol=atol
+        )
+        if not sol.success:
+            raise RuntimeError(f"reference solver failed at t = {t0}: {sol.message}")
+        Y = sol.y[:, -1]
+        qs.append(_configuration(system, Y))
+        ys.append(Y[7 + n :].copy())
+    return np.array(qs), np.array(ys)
