@@ -8,13 +8,12 @@ arrays, and a JSON header with a format version. The allocation is recomputed on
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 import zipfile
 from pathlib import Path
 
 import numpy as np
 
+from urblc.atomic import atomic_write
 from urblc.compile.hydro import LinkField
 from urblc.compile.thrusters import ThrusterParams
 from urblc.compile.vehicle import CompiledVehicle
@@ -25,7 +24,7 @@ VERSION = 1
 
 
 def save(vehicle: CompiledVehicle, path: Path) -> None:
-    """Write atomically: a temp file in the target folder, then rename."""
+    """Write the artifact atomically."""
     header = {
         "format": FORMAT,
         "version": VERSION,
@@ -65,15 +64,8 @@ def save(vehicle: CompiledVehicle, path: Path) -> None:
     }
     for name in ThrusterParams.FIELDS:
         arrays[f"thruster_{name}"] = getattr(vehicle.thrusters, name)
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as out:
-            np.savez(out, **arrays)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_write(path, "wb") as out:
+        np.savez(out, **arrays)
 
 
 def load(path: Path) -> CompiledVehicle:

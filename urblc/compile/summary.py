@@ -1,0 +1,135 @@
+"""The engineering summary ``urblc build`` prints: what an engineer checks first."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from urblc.compile.thrusters import REACHABLE_MIN
+from urblc.compile.vehicle import CompiledVehicle
+
+AXES = ("surge", "sway", "heave", "roll", "pitch", "yaw")
+UNITS = ("N", "N", "N", "N·m", "N·m", "N·m")
+
+
+def righting_moment(vehicle: CompiledVehicle) -> float:
+    """Hydrostatic restoring stiffness for small roll/pitch [N·m/rad]: ρ V g · BG (upright)."""
+    bg = vehicle.cb[2] - vehicle.cg[2]
+    return vehicle.fluid_density * vehicle.volume * vehicle.gravity * bg
+
+
+def warnings(vehicle: CompiledVehicle) -> list[str]:
+    """Problems an engineer wants to hear about before flying."""
+    out: list[str] = []
+    for name in vehicle.unmodelled_links:
+        out.append(f"link '{name}' has mass but no hydrodynamics entry: no buoyancy, no drag")
+    if vehicle.volume > 0:
+        bg = vehicle.cb[2] - vehicle.cg[2]
+        if bg < -1e-4:
+            out.append(
+                f"centre of buoyancy is {-bg * 1000:.1f} mm BELOW the centre of gravity: "
+                "unstable in roll and pitch"
+            )
+        elif bg <= 1e-4:
+            out.append("centres of buoyancy and gravity coincide: no righting moment")
+    weight = vehicle.mass * vehicle.gravity
+    if weight > 0 and abs(vehicle.net_buoyancy) > 0.1 * weight:
+        state = "floats" if vehicle.net_buoyancy > 0 else "sinks"
+        out.append(
+            f"net buoyancy is {vehicle.net_buoyancy:+.1f} N ({abs(vehicle.net_buoyancy) / weight:.0%}"
+            f" of the weight): it {state} fast"
+        )
+    n = len(vehicle.thruster_names)
+    alloc = vehicle.allocation
+    if n == 0:
+        out.append("no thrusters: the vehicle can only drift")
+    elif alloc.rank < 6:
+        out.append(f"allocation matrix B has rank {alloc.rank} < 6 (rank-deficient)")
+    for axis, frac in zip(AXES, alloc.reachable, strict=True):
+        if n and frac < REACHABLE_MIN:
+            out.append(f"{axis} is not controllable by the thrusters: {axis} demands are ignored")
+        elif n and frac < 0.99:
+            out.append(f"{axis} is coupled to other axes: B makes {frac:.0%} of a pure {axis} demand")
+    return out
+
+
+def summary(vehicle: CompiledVehicle) -> dict[str, Any]:
+    """Machine-readable summary (``urblc build --json``)."""
+    alloc = vehicle.allocation
+    water_mass = vehicle.fluid_density * vehicle.volume
+    return {
+        "name": vehicle.name,
+        "description": vehicle.description,
+        "source": vehicle.source,
+        "links": len(vehicle.links) + len(vehicle.unmodelled_links),
+        "rotor_joints": len(vehicle.thruster_names),
+        "nq": int(vehicle.model.nq),
+        "nv": int(vehicle.model.nv),
+        "mass_kg": vehicle.mass,
+        "displaced_volume_m3": vehicle.volume,
+        "displaced_water_kg": water_mass,
+        "net_buoyancy_N": vehicle.net_buoyancy,
+        "net_buoyancy_kg": vehicle.net_buoyancy / vehicle.gravity,
+        "center_of_gravity_m": vehicle.cg.tolist(),
+        "center_of_buoyancy_m": vehicle.cb.tolist(),
+        "righting_moment_Nm_per_rad": righting_moment(vehicle),
+        "thrusters": vehicle.thruster_names,
+        "allocation_matrix": alloc.matrix.tolist(),
+        "allocation_rank": alloc.rank,
+        "allocation_condition": alloc.condition if np.isfinite(alloc.condition) else None,
+        "max_wrench": dict(zip(AXES, alloc.wrench_max.tolist(), strict=True)),
+        "max_thrust_N": alloc.thrust_max.tolist(),
+        "min_thrust_N": alloc.thrust_min.tolist(),
+        "warnings": warnings(vehicle),
+    }
+
+
+def _vec(v: np.ndarray) -> str:
+    return "(" + ", ".join(f"{c:+.4f}" for c in v) + ")"
+
+
+def format_summary(vehicle: CompiledVehicle) -> str:
+    """Human-readable summary."""
+    s = summary(vehicle)
+    alloc = vehicle.allocation
+    lines = [
+        f"{s['name']}: {s['description']}" if s["description"] else s["name"],
+        f"  source              {s['source']}",
+        f"  model               {s['links']} links on the root body, {s['rotor_joints']} rotor "
+        f"joints (nq {s['nq']}, nv {s['nv']})",
+        f"  mass                {s['mass_kg']:.4f} kg",
+        f"  displaced volume    {s['displaced_volume_m3']:.6f} m³ "
+        f"({s['displaced_water_kg']:.4f} kg of water at {vehicle.fluid_density:g} kg/m³)",
+        f"  net buoyancy        {s['net_buoyancy_N']:+.3f} N ({s['net_buoyancy_kg']:+.4f} kg)",
+        f"  centre of gravity   {_vec(vehicle.cg)} m",
+        f"  centre of buoyancy  {_vec(vehicle.cb)} m  "
+        f"(BG = {(vehicle.cb[2] - vehicle.cg[2]) * 1000:+.1f} mm, righting "
+        f"{s['righting_moment_Nm_per_rad']:.3f} N·m/rad)",
+    ]
+    if vehicle.thruster_names:
+        names = vehicle.thruster_names
+        lines.append("  thrust allocation B: thrust [N] -> wrench at the CG, body axes (FLU)")
+        lines.append("           " + "".join(f"{name:>9}" for name in names))
+        for i, (axis, unit) in enumerate(zip(AXES, UNITS, strict=True)):
+            row = "".join(f"{alloc.matrix[i, j]:9.4f}" for j in range(len(names)))
+            lines.append(f"    {axis:<5} {unit:<4}{row}")
+        cond = f"{alloc.condition:.1f}" if np.isfinite(alloc.condition) else "inf"
+        lines.append(f"  rank {alloc.rank}, condition number {cond}")
+        lines.append(
+            "  demand 1.0 means   "
+            + ", ".join(
+                f"{axis} {w:.2f} {unit}"
+                for axis, w, unit in zip(AXES, alloc.wrench_max, UNITS, strict=True)
+            )
+        )
+        lines.append(
+            "  thrust range       "
+            + ", ".join(
+                f"{name} {lo:+.1f}..{hi:+.1f} N"
+                for name, lo, hi in zip(names, alloc.thrust_min, alloc.thrust_max, strict=True)
+            )
+        )
+    for w in s["warnings"]:
+        lines.append(f"warning: {w}")
+    return "\n".join(lines)

@@ -1,0 +1,47 @@
+"""Turn what a user typed (a vehicle, a profile) into loaded objects."""
+
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+
+from urblc.bundled import vehicle_path
+from urblc.compile.vehicle import CompiledVehicle
+from urblc.errors import SpecError, UrblcError
+from urblc.schema.profile import LoadedProfile, load_profile
+
+
+def load_any_vehicle(spec: str | Path | None) -> CompiledVehicle:
+    """A build artifact (``urblc build`` output) or an overlay YAML; default: the BlueROV2."""
+    path = vehicle_path() if spec is None else Path(spec)
+    if path.is_dir():
+        path = path / "vehicle.yaml"
+    if not path.exists():
+        raise UrblcError(f"{path}: vehicle file not found")
+    if zipfile.is_zipfile(path):
+        from urblc.compile.artifact import load
+
+        return load(path)
+    from urblc.compile.vehicle import compile_path
+
+    return compile_path(path)
+
+
+def profile_names(vehicle: CompiledVehicle) -> list[Path]:
+    """The profile files next to a vehicle, sorted by name."""
+    folder = Path(vehicle.profiles_dir)
+    return sorted(folder.glob("*.yaml")) if folder.is_dir() else []
+
+
+def find_profile(vehicle: CompiledVehicle, name: str) -> LoadedProfile:
+    """A profile by file path, or by name among the vehicle's profiles."""
+    path = Path(name)
+    if path.suffix in (".yaml", ".yml") or path.exists():
+        if not path.exists():
+            raise SpecError(path, None, "profile file not found")
+        return load_profile(path)
+    known = {p.stem: p for p in profile_names(vehicle)}
+    if name not in known:
+        listing = ", ".join(known) if known else "none"
+        raise UrblcError(f"no profile '{name}' for vehicle {vehicle.name}; profiles are: {listing}")
+    return load_profile(known[name])

@@ -1,0 +1,57 @@
+"""Command sources: what the thrusters are told, sampled once per control period.
+
+A source returns per-thruster commands u ∈ [−1, 1] for a time t. A 6-DOF demand goes
+through the vehicle's allocation inverse (``Allocation.demand_to_command``), so profiles,
+joysticks and controllers share one path.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+from urblc.compile.vehicle import CompiledVehicle
+from urblc.schema.profile import LoadedProfile
+
+
+class CommandSource(Protocol):
+    """Anything that can say what the thrusters should do at time t [s]."""
+
+    def command(self, t: float) -> np.ndarray:
+        """Per-thruster commands u ∈ [−1, 1]."""
+        ...
+
+
+class ProfileSource:
+    """A command profile, precomputed on the control-period grid of a run."""
+
+    def __init__(
+        self, profile: LoadedProfile, vehicle: CompiledVehicle, control_period: float, duration: float
+    ) -> None:
+        self.profile = profile
+        self.period = control_period
+        steps = round(duration / control_period) + 1
+        times = np.arange(steps) * control_period
+        demand, direct = profile.sample(times, vehicle.thruster_names)
+        alloc = vehicle.allocation
+        commands = direct.copy()
+        for i in np.flatnonzero(np.any(demand != 0.0, axis=1)):
+            commands[i] += alloc.demand_to_command(demand[i])
+        self.commands = np.clip(commands, -1.0, 1.0)
+
+    def command(self, t: float) -> np.ndarray:
+        """Commands held over the control period that contains t."""
+        i = min(int(round(t / self.period)), len(self.commands) - 1)
+        return self.commands[i]
+
+
+class ConstantSource:
+    """The same commands all the time (tests, quick checks)."""
+
+    def __init__(self, commands: np.ndarray) -> None:
+        self.commands = np.clip(np.asarray(commands, dtype=float), -1.0, 1.0)
+
+    def command(self, t: float) -> np.ndarray:
+        """The fixed commands."""
+        return self.commands

@@ -1,0 +1,84 @@
+"""CSV export of a trajectory: one row per output period, units in the header, atomic write."""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import numpy as np
+
+from urblc.atomic import atomic_write
+from urblc.compile.vehicle import CompiledVehicle
+from urblc.runtime.propeller import PropellerModel
+from urblc.runtime.simulate import Trajectory
+
+
+def quat_to_rpy(quat: np.ndarray) -> np.ndarray:
+    """Rows of (x, y, z, w) -> roll, pitch, yaw [rad] with R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    x, y, z, w = quat.T
+    roll = np.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = np.arcsin(np.clip(2.0 * (w * y - z * x), -1.0, 1.0))
+    yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return np.column_stack((roll, pitch, yaw))
+
+
+def columns(vehicle: CompiledVehicle, traj: Trajectory) -> tuple[list[str], np.ndarray]:
+    """Header names (with units) and the table."""
+    prop = PropellerModel(vehicle.thrusters, vehicle.thruster_axes, vehicle.thruster_positions)
+    n = prop.n
+    nv = 6 + n
+    nu = traj.y[:, :6]
+    omega = traj.y[:, 6:nv]
+    va = nu @ prop.G.T
+    thrust = prop.thrust(prop.dir * omega, va)
+    current = traj.y[:, nv : nv + n]
+    voltage = traj.y[:, nv + n :]
+    head = [
+        "time [s]",
+        "x [m]",
+        "y [m]",
+        "z [m]",
+        "qx [1]",
+        "qy [1]",
+        "qz [1]",
+        "qw [1]",
+        "roll [rad]",
+        "pitch [rad]",
+        "yaw [rad]",
+        "u [m/s]",
+        "v [m/s]",
+        "w [m/s]",
+        "p [rad/s]",
+        "q [rad/s]",
+        "r [rad/s]",
+    ]
+    blocks = [
+        traj.time[:, None],
+        traj.q[:, :7],
+        quat_to_rpy(traj.q[:, 3:7]),
+        nu,
+    ]
+    for j, name in enumerate(vehicle.thruster_names):
+        head += [
+            f"{name}_command [1]",
+            f"{name}_voltage [V]",
+            f"{name}_speed [rad/s]",
+            f"{name}_thrust [N]",
+            f"{name}_current [A]",
+        ]
+        blocks.append(
+            np.column_stack(
+                (traj.command[:, j], voltage[:, j], omega[:, j], thrust[:, j], current[:, j])
+            )
+        )
+    return head, np.hstack(blocks)
+
+
+def write_csv(vehicle: CompiledVehicle, traj: Trajectory, path: Path) -> None:
+    """Write the trajectory as CSV; a temp file renamed into place, so never half-written."""
+    head, table = columns(vehicle, traj)
+    table = np.where(table == 0.0, 0.0, table)  # no "-0" in the output
+    buf = io.StringIO()
+    np.savetxt(buf, table, fmt="%.9g", delimiter=",", header=",".join(head), comments="")
+    with atomic_write(path) as out:
+        out.write(buf.getvalue())
