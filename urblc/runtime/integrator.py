@@ -1,14 +1,17 @@
 """ROS2: a two-stage, second-order, L-stable Rosenbrock-W method on the Lie group of q.
 
 Verwer, Spee, Blom, Hundsdorfer, "A second-order Rosenbrock method applied to
-photochemical dispersion problems", SIAM J. Sci. Comput. 20 (1999). With γ = 1 + 1/√2:
+photochemical dispersion problems", SIAM J. Sci. Comput. 20 (1999):
 
     W k1 = f(y_n)
     W k2 = f(y_n + h k1) − 2 k1
     y_{n+1} = y_n + 3/2 h k1 + 1/2 h k2,       W = I − γ h J̃
 
 It is of order 2 for any matrix J̃ (a W-method), and L-stable where J̃ is the true
-Jacobian. J̃ here holds only the stiff parts (rotor/motor per thruster, command lag, body
+Jacobian, for both roots γ = 1 ± 1/√2 of 2γ² − 4γ + 1 = 0 (R(∞) = 0). We take
+γ = 1 − 1/√2: on y' = λy its local error is (γ − γ² − 1/6)(hλ)³ = 0.040 (hλ)³, 34 times
+smaller than with Verwer's γ = 1 + 1/√2 (−1.37 (hλ)³), which was chosen there for
+positivity of concentrations, a property we do not need. J̃ here holds only the stiff parts (rotor/motor per thruster, command lag, body
 damping; see ``System.w_factors``), so the rest of the dynamics is handled explicitly
 (for the configuration q, where W = I, the scheme is Heun's method, advanced with
 ``pin.integrate``, the exponential map of SE(3) × rotor angles). Why this method: the
@@ -26,7 +29,7 @@ import numpy as np
 
 from urblc.runtime.dynamics import System
 
-GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
+GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
 
 
 def ros2_step(

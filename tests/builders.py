@@ -1,0 +1,95 @@
+"""Small test vehicles written to a temp folder: a URDF of primitive links + an overlay."""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from urblc.compile.vehicle import CompiledVehicle, compile_path
+
+REPO = Path(__file__).resolve().parents[1]
+BLUEROV2_URDF = REPO / "urdf" / "bluerov2.urdf"
+
+
+def box_inertia(m: float, a: float, b: float, c: float) -> tuple[float, float, float]:
+    """Solid box a×b×c about its centroid."""
+    return (m * (b * b + c * c) / 12, m * (a * a + c * c) / 12, m * (a * a + b * b) / 12)
+
+
+def link_xml(name: str, mass: float, inertia: tuple[float, float, float], com=(0, 0, 0)) -> str:
+    ixx, iyy, izz = inertia
+    cx, cy, cz = com
+    return (
+        f'<link name="{name}"><inertial><origin xyz="{cx} {cy} {cz}"/><mass value="{mass}"/>'
+        f'<inertia ixx="{ixx}" iyy="{iyy}" izz="{izz}" ixy="0" ixz="0" iyz="0"/></inertial></link>'
+    )
+
+
+def joint_xml(name: str, parent: str, child: str, xyz=(0, 0, 0)) -> str:
+    x, y, z = xyz
+    return (
+        f'<joint name="{name}" type="fixed"><parent link="{parent}"/><child link="{child}"/>'
+        f'<origin xyz="{x} {y} {z}"/></joint>'
+    )
+
+
+def write_vehicle(tmp: Path, urdf: str, overlay: dict, name: str = "test") -> Path:
+    """Write ``name.urdf`` and ``name.yaml`` (urdf key filled in); return the overlay path."""
+    tmp.mkdir(parents=True, exist_ok=True)
+    (tmp / f"{name}.urdf").write_text(urdf)
+    data = {"name": name, "urdf": f"{name}.urdf", **overlay}
+    path = tmp / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def single_body(
+    tmp: Path,
+    mass: float,
+    inertia: tuple[float, float, float],
+    hydro: dict,
+    water: dict | None = None,
+    com=(0, 0, 0),
+) -> CompiledVehicle:
+    """One rigid link (``body``) under a massless root, no thrusters."""
+    urdf = (
+        '<robot name="one"><link name="base_link"/>'
+        + link_xml("body", mass, inertia, com)
+        + joint_xml("body_joint", "base_link", "body")
+        + "</robot>"
+    )
+    overlay = {"water": water or {"density": 1000.0, "gravity": 9.81}, "links": {"body": hydro}}
+    return compile_path(write_vehicle(tmp, urdf, overlay, "one"))
+
+
+def bluerov2_subset(tmp: Path, links: list[str], overlay_links: dict, extra: dict | None = None):
+    """A URDF with only some BlueROV2 parts (their fixed joints to base_link kept)."""
+    tree = ET.parse(BLUEROV2_URDF)
+    root = tree.getroot()
+    keep = {"base_link", *links}
+    for el in list(root):
+        if el.tag == "link" and el.get("name") not in keep:
+            root.remove(el)
+        if el.tag == "joint" and el.find("child").get("name") not in keep:
+            root.remove(el)
+    urdf = ET.tostring(root, encoding="unicode")
+    overlay = {"links": overlay_links, **(extra or {})}
+    return compile_path(write_vehicle(tmp, urdf, overlay, "subset"))
+
+
+T200_URBL = {  # URBL's original T200 record (facts page), stiff: rotor J = 1e-6, L = 0.077
+    "direction": 1,
+    "motor": {"resistance": 0.18, "inductance": 0.077, "constant": 1.0},
+    "propeller": {"k_m": 0.1, "k_r": 1.0, "k_loss": 1.0, "efficiency": 0.4},
+    "rotor": {"inertia": 1.0e-6, "damping": 0.1},
+    "supply": {"voltage": 14.8, "lag": 0.1},
+}
+
+
+def unit(v) -> np.ndarray:
+    v = np.asarray(v, dtype=float)
+    return v / math.sqrt(float(v @ v))

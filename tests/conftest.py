@@ -1,0 +1,13 @@
+"""Shared fixtures: the bundled BlueROV2, compiled once per session."""
+
+from __future__ import annotations
+
+import pytest
+
+from urblc.bundled import vehicle_path
+from urblc.compile.vehicle import CompiledVehicle, compile_path
+
+
+@pytest.fixture(scope="session")
+def bluerov2() -> CompiledVehicle:
+    return compile_path(vehicle_path())
