@@ -74,7 +74,7 @@ def bluerov2_subset(tmp: Path, links: list[str], overlay_links: dict, extra: dic
     for el in list(root):
         if el.tag == "link" and el.get("name") not in keep:
             root.remove(el)
-        if el.tag == "joint" and el.find("child").get("name") not in keep:
+        if el.tag == "joint" and el.find("child").get("link") not in keep:
             root.remove(el)
     urdf = ET.tostring(root, encoding="unicode")
     overlay = {"links": overlay_links, **(extra or {})}

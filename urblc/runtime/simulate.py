@@ -21,7 +21,7 @@ class Trajectory:
     time: np.ndarray  # [s]
     q: np.ndarray  # rows of Pinocchio q
     y: np.ndarray  # rows of [v, motor currents, lagged voltages]
-    command: np.ndarray  # per-thruster u held during the period that starts at time[k]
+    command: np.ndarray  # per-thruster u held from time[k] on (the last row: up to it)
     steps: int  # integrator steps taken
 
 
@@ -100,9 +100,11 @@ def simulate(
     us = np.zeros((rows, system.n))
     h = timing.step
     row = 0
+    u = np.zeros(system.n)
     for k in range(periods + 1):
         t = k * timing.control_period
-        u = source.command(t)
+        if k < periods:  # the last row shows the command that led to it
+            u = source.command(t)
         if k % per_output == 0 and row < rows:
             times[row], qs[row], ys[row], us[row] = t, q, y, u
             row += 1

@@ -103,6 +103,6 @@ thrusters:
   t6: {link: thruster_6, axis: [0.0, 0.0, 1.0], direction: 1}
 
 simulation:
-  step: 0.01            # [s]
-  control_period: 0.01  # [s]
-  output_period: 0.05   # [s]
+  step: 0.02            # [s]  (max position error 0.55 mm over the 60 s forward profile vs Radau)
+  control_period: 0.02  # [s]  commands sampled at 50 Hz
+  output_period: 0.1    # [s]  CSV rows at 10 Hz

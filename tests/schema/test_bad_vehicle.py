@@ -1,0 +1,823 @@
+"""Malformed vehicle overlays: each gives one ``SpecError`` line that points at what to edit.
+
+Every case is a small edit of ``GOOD`` (a valid overlay on the bundled BlueROV2 URDF, copied
+next to it). A case names the dotted key and the line it must report: the line is given as
+a text marker that occurs on exactly one line of the broken file, so that a case reads as
+"the error is on the line with ``colour:``".
+
+Cases marked ``xfail(strict=True)`` describe what a user *should* see where the current
+message is wrong or unclear; the reason says what happens today.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+from urblc.compile.vehicle import compile_path
+from urblc.errors import SpecError, UrblcError
+from urblc.schema.vehicle import load_vehicle
+
+REPO = Path(__file__).resolve().parents[2]
+URDF = REPO / "urdf" / "bluerov2.urdf"
+URDF_TEXT = URDF.read_text(encoding="utf-8")
+URDF_LINKS = ", ".join(sorted(re.findall(r'<link name="([^"]+)"', URDF_TEXT)))
+
+GOOD = """\
+name: testbot
+description: a small overlay for error tests
+urdf: bluerov2.urdf
+water:
+  density: 1000.0
+  gravity: 9.81
+defaults:
+  link:
+    drag_coefficient: 115.0
+  thruster:
+    direction: 1
+    motor: {resistance: 0.2, inductance: 1.0e-4, constant: 0.03}
+    propeller: {k_m: 0.03, k_r: 0.0125, k_loss: 0.002, efficiency: 0.4}
+    rotor: {inertia: 1.0e-6}
+    supply: {voltage: 14.8, lag: 0.1}
+links:
+  bottom_plate: {density: 970.0, drag_area: 0.03}
+  thruster_1: {volume: 0.0001, drag_area: 0.01}
+thrusters:
+  t1: {link: thruster_1, axis: [1, 0, 0]}
+  t2:
+    link: thruster_5
+    axis: [0, 0, 1]
+    direction: -1
+simulation:
+  step: 0.01
+  control_period: 0.01
+  output_period: 0.05
+"""
+
+TOP_KEYS = "defaults, description, initial, links, name, profiles, simulation, thrusters, urdf, water"
+THRUSTER_KEYS = "axis, direction, link, motor, position, propeller, rotor, supply"
+ONE_OF = re.escape("give exactly one of 'density' [kg/m³] or 'volume' [m³]")
+
+
+def edit(old: str, new: str, text: str = GOOD) -> str:
+    """``text`` with the one occurrence of ``old`` replaced."""
+    assert text.count(old) == 1, f"{old!r} occurs {text.count(old)} times"
+    return text.replace(old, new)
+
+
+def line_with(text: str, marker: str) -> int:
+    """The 1-based number of the one line of ``text`` containing ``marker``."""
+    hits = [i for i, line in enumerate(text.splitlines(), 1) if marker in line]
+    assert len(hits) == 1, f"marker {marker!r} is on lines {hits}"
+    return hits[0]
+
+
+@dataclass(frozen=True)
+class Bad:
+    """A broken file and the error it must give."""
+
+    content: str | bytes
+    key: str | None  # dotted key of the error (None: the file as a whole)
+    message: str  # regex of the message after ``file:line: key: ``
+    at: str | None = None  # marker of the reported line; None: no line
+    line: int | None = None  # explicit line when there is no marker (e.g. line 1)
+
+    def expected_line(self) -> int | None:
+        if self.at is not None:
+            text = self.content if isinstance(self.content, str) else self.content.decode()
+            return line_with(text, self.at)
+        return self.line
+
+
+def expected_pattern(path: Path, key: str | None, message: str, line: int | None) -> str:
+    where = f"{path}:{line}" if line is not None else str(path)
+    prefix = f"{where}: {key}: " if key else f"{where}: "
+    return "^" + re.escape(prefix) + message + "$"
+
+
+def check(err: SpecError, path: Path, case: Bad) -> None:
+    text = str(err)
+    assert "\n" not in text, "the message must be one line"
+    assert "Traceback" not in text
+    assert err.path == path
+    assert err.key == case.key
+    assert err.line == case.expected_line()
+
+
+@pytest.fixture
+def folder(tmp_path: Path) -> Path:
+    shutil.copy(URDF, tmp_path / "bluerov2.urdf")
+    return tmp_path
+
+
+def write(folder: Path, content: str | bytes, name: str = "vehicle.yaml") -> Path:
+    path = folder / name
+    if isinstance(content, bytes):
+        path.write_bytes(content)
+    else:
+        path.write_text(content, encoding="utf-8")
+    return path
+
+
+def test_good_overlay_loads_and_compiles(folder: Path) -> None:
+    """The base of every case is valid, so each case fails for its own edit only."""
+    path = write(folder, GOOD)
+    loaded = load_vehicle(path)
+    assert list(loaded.spec.thrusters) == ["t1", "t2"]
+    compiled = compile_path(path)
+    assert compiled.thruster_names == ["t1", "t2"]
+
+
+LOAD_CASES = [
+    # --- YAML syntax -------------------------------------------------------------------------
+    pytest.param(
+        Bad(
+            edit("axis: [1, 0, 0]}", "axis: [1, 0, 0}"),
+            None,
+            re.escape("invalid YAML: expected ',' or ']', but got '}'"),
+            at="t1:",
+        ),
+        id="yaml-unclosed-bracket",
+    ),
+    pytest.param(
+        Bad(
+            edit("  gravity: 9.81", "\tgravity: 9.81"),
+            None,
+            re.escape("invalid YAML: found character '\\t' that cannot start any token"),
+            at="gravity",
+        ),
+        id="yaml-tab-indent",
+    ),
+    pytest.param(
+        Bad(
+            edit("    direction: -1", "   direction: -1"),
+            None,
+            re.escape("invalid YAML: expected <block end>, but found '<block mapping start>'"),
+            at="direction: -1",
+        ),
+        id="yaml-bad-indent",
+    ),
+    pytest.param(
+        Bad(
+            edit("name: testbot", "name: testbot: robot"),
+            None,
+            re.escape("invalid YAML: mapping values are not allowed here"),
+            at="name:",
+        ),
+        id="yaml-colon-in-plain-value",
+    ),
+    pytest.param(
+        Bad(
+            edit("name: testbot", "name: !!python/object/apply:os.system [echo]"),
+            None,
+            re.escape("invalid YAML: could not determine a constructor for the tag ")
+            + "'tag:yaml.org,2002:python/object/apply:os.system'",
+            at="name:",
+        ),
+        id="yaml-python-tag-refused",
+    ),
+    pytest.param(
+        Bad(
+            edit("name: testbot", 'name: "testbot'),
+            None,
+            "invalid YAML: .*quoted scalar.*",
+            at="name:",
+        ),
+        id="yaml-unterminated-quote",
+        marks=pytest.mark.xfail(
+            strict=True,
+            reason="reports the end of the file (line 29) and only 'found unexpected end of "
+            "stream'; should point at the opening quote (the context mark, line 1) and say "
+            "'while scanning a quoted scalar'",
+        ),
+    ),
+    pytest.param(
+        Bad(
+            GOOD + "---\nname: other\n",
+            None,
+            re.escape("invalid YAML: expected a single document in the stream, ")
+            + "but found another document",
+            at="---",
+        ),
+        id="yaml-two-documents",
+        marks=pytest.mark.xfail(
+            strict=True,
+            reason="message is just 'invalid YAML: but found another document': the YAML "
+            "error's context ('expected a single document in the stream') is dropped",
+        ),
+    ),
+    pytest.param(
+        Bad(
+            edit("name: testbot", "name: testbot\nname: otherbot"),
+            "name",
+            "duplicate key",
+            at="otherbot",
+        ),
+        id="duplicate-top-level-key",
+    ),
+    pytest.param(
+        Bad(
+            edit("axis: [1, 0, 0]}", "axis: [1, 0, 0], link: thruster_2}"),
+            "thrusters.t1.link",
+            "duplicate key",
+            at="t1:",
+        ),
+        id="duplicate-key-in-flow-mapping",
+    ),
+    pytest.param(
+        Bad(
+            edit("  t2:\n", "  t1: {link: thruster_2, axis: [1, 0, 0]}\n  t2:\n"),
+            "thrusters.t1",
+            "duplicate key",
+            at="thruster_2",
+        ),
+        id="duplicate-thruster-name",
+    ),
+    pytest.param(
+        Bad(GOOD + "[a, b]: c\n", None, "mapping keys must be plain names", at="[a, b]"),
+        id="non-scalar-mapping-key",
+    ),
+    # --- top level ----------------------------------------------------------------------------
+    pytest.param(
+        Bad(
+            "- name: testbot\n- urdf: bluerov2.urdf\n",
+            None,
+            "expected a mapping of vehicle keys at the top level",
+            line=1,
+        ),
+        id="top-level-list",
+    ),
+    pytest.param(
+        Bad("testbot\n", None, "expected a mapping of vehicle keys at the top level", line=1),
+        id="top-level-scalar",
+    ),
+    pytest.param(
+        Bad(
+            edit("urdf: bluerov2.urdf", "urdf: bluerov2.urdf\ncolour: yellow"),
+            "colour",
+            re.escape(f"unknown key; valid keys here are: {TOP_KEYS}"),
+            at="colour",
+        ),
+        id="unknown-top-level-key",
+    ),
+    pytest.param(
+        Bad(edit("name: testbot\n", ""), "name", "required key is missing", line=1),
+        id="missing-name",
+    ),
+    pytest.param(
+        Bad(
+            edit("name: testbot", "name: 42"),
+            "name",
+            re.escape("Input should be a valid string (got 42)"),
+            at="name:",
+        ),
+        id="name-not-a-string",
+    ),
+    pytest.param(
+        Bad(
+            edit("  gravity: 9.81\n", "") + "water: 5\n",
+            "water",
+            "duplicate key",
+            at="water: 5",
+        ),
+        id="duplicate-section",
+    ),
+    # --- unknown / missing keys in sections ---------------------------------------------------
+    pytest.param(
+        Bad(
+            edit("axis: [1, 0, 0]}", "axis: [1, 0, 0], colour: blue}"),
+            "thrusters.t1.colour",
+            re.escape(f"unknown key; valid keys here are: {THRUSTER_KEYS}"),
+            at="t1:",
+        ),
+        id="unknown-thruster-key",
+    ),
+    pytest.param(
+        Bad(
+            edit("    direction: -1", "    direction: -1\n    motor: {kv: 380}"),
+            "thrusters.t2.motor.kv",
+            re.escape("unknown key; valid keys here are: constant, inductance, resistance"),
+            at="kv:",
+        ),
+        id="unknown-motor-key-merged-over-defaults",
+    ),
+    pytest.param(
+        Bad(
+            edit("  link:\n    drag_coefficient", "  links:\n    drag_coefficient"),
+            "defaults.links",
+            re.escape("unknown key; valid keys here are: link, thruster"),
+            at="  links:",
+        ),
+        id="unknown-defaults-section",
+    ),
+    pytest.param(
+        Bad(
+            edit("    axis: [0, 0, 1]\n", ""),
+            "thrusters.t2.axis",
+            "required key is missing",
+            at="t2:",
+        ),
+        id="missing-thruster-axis",
+    ),
+    pytest.param(
+        Bad(
+            edit(", constant: 0.03}", "}"),
+            "thrusters.t1.motor.constant",
+            "required key is missing",
+            at="motor: {resistance",
+        ),
+        id="missing-motor-constant-in-defaults",
+    ),
+    # --- types and values ---------------------------------------------------------------------
+    pytest.param(
+        Bad(
+            edit("drag_area: 0.03", "drag_area: lots"),
+            "links.bottom_plate.drag_area",
+            re.escape(
+                "Input should be a valid number, unable to parse string as a number (got 'lots')"
+            ),
+            at="bottom_plate:",
+        ),
+        id="string-for-number",
+    ),
+    pytest.param(
+        Bad(
+            edit("rotor: {inertia: 1.0e-6}", "rotor: {inertia: fast}"),
+            "thrusters.t1.rotor.inertia",
+            re.escape(
+                "Input should be a valid number, unable to parse string as a number (got 'fast')"
+            ),
+            at="rotor: {inertia",
+        ),
+        id="string-for-number-in-defaults",
+    ),
+    pytest.param(
+        Bad(
+            edit("density: 970.0", "density: -970.0"),
+            "links.bottom_plate.density",
+            re.escape("Input should be greater than 0 (got -970.0)"),
+            at="bottom_plate:",
+        ),
+        id="negative-link-density",
+    ),
+    pytest.param(
+        Bad(
+            edit("  density: 1000.0", "  density: 0"),
+            "water.density",
+            re.escape("Input should be greater than 0 (got 0)"),
+            at="  density: 0",
+        ),
+        id="zero-water-density",
+    ),
+    pytest.param(
+        Bad(
+            edit("density: 970.0", "density: .nan"),
+            "links.bottom_plate.density",
+            re.escape("Input should be a finite number (got nan)"),
+            at="bottom_plate:",
+        ),
+        id="nan-density",
+    ),
+    pytest.param(
+        Bad(
+            edit("{volume: 0.0001,", "{density: 1880.0, volume: 0.0001,"),
+            "links.thruster_1",
+            ONE_OF + r" \(got .*\)",
+            at="thruster_1: {",
+        ),
+        id="both-density-and-volume",
+    ),
+    pytest.param(
+        Bad(
+            edit("{density: 970.0, drag_area: 0.03}", "{drag_area: 0.03}"),
+            "links.bottom_plate",
+            ONE_OF + r" \(got .*\)",
+            at="bottom_plate:",
+        ),
+        id="neither-density-nor-volume",
+    ),
+    pytest.param(
+        Bad(
+            edit("axis: [1, 0, 0]}", "axis: [0, 0, 0]}"),
+            "thrusters.t1.axis",
+            re.escape("axis must be a non-zero vector (got [0, 0, 0])"),
+            at="t1:",
+        ),
+        id="zero-length-axis",
+    ),
+    pytest.param(
+        Bad(
+            edit("axis: [1, 0, 0]}", "axis: [1, 0, 0, 0]}"),
+            "thrusters.t1.axis",
+            re.escape(
+                "Tuple should have at most 3 items after validation, not 4 (got [1, 0, 0, 0])"
+            ),
+            at="t1:",
+        ),
+        id="axis-four-numbers",
+    ),
+    pytest.param(
+        Bad(
+            edit("axis: [1, 0, 0]}", "axis: [1, 0]}"),
+            "thrusters.t1.axis",
+            r".*3.*\(got \[1, 0\]\)",
+            at="t1:",
+        ),
+        id="axis-two-numbers",
+        marks=pytest.mark.xfail(
+            strict=True,
+            reason="says 'thrusters.t1.axis[2]: required key is missing' - an axis is a list, "
+            "not a mapping; should say that 3 numbers [x, y, z] are expected and show [1, 0]",
+        ),
+    ),
+    pytest.param(
+        Bad(
+            edit("    direction: -1", "    direction: 2"),
+            "thrusters.t2.direction",
+            re.escape("Input should be 1 or -1 (got 2)"),
+            at="direction: 2",
+        ),
+        id="direction-not-plus-minus-one",
+    ),
+    pytest.param(
+        Bad(
+            edit("    direction: -1", "    direction: true"),
+            "thrusters.t2.direction",
+            re.escape("Input should be 1 or -1 (got True)"),
+            at="direction: true",
+        ),
+        id="direction-boolean",
+        marks=pytest.mark.xfail(
+            strict=True,
+            reason="YAML 'true' (also 'yes', 'on') is accepted as direction 1 without a word "
+            "(pydantic lax mode: True == 1); a boolean is surely a mistake and should be refused",
+        ),
+    ),
+    pytest.param(
+        Bad(
+            edit("efficiency: 0.4", "efficiency: 1.5"),
+            "thrusters.t1.propeller.efficiency",
+            re.escape("Input should be less than or equal to 1 (got 1.5)"),
+            at="efficiency",
+        ),
+        id="efficiency-above-one-in-defaults",
+    ),
+    pytest.param(
+        Bad(
+            edit("lag: 0.1", "lag: -0.1"),
+            "thrusters.t1.supply.lag",
+            re.escape("Input should be greater than 0 (got -0.1)"),
+            at="supply:",
+        ),
+        id="defaults-thruster-value-error-points-into-defaults",
+    ),
+    pytest.param(
+        Bad(
+            edit("  t1: {link: thruster_1, axis: [1, 0, 0]}", "  t1: 5"),
+            "thrusters.t1",
+            "expected a mapping, got 5",
+            at="t1: 5",
+        ),
+        id="thruster-not-a-mapping",
+    ),
+    pytest.param(
+        Bad(
+            edit(
+                "  bottom_plate: {density: 970.0, drag_area: 0.03}\n"
+                "  thruster_1: {volume: 0.0001, drag_area: 0.01}\n",
+                "",
+                edit("links:\n", "links: [bottom_plate, thruster_1]\n"),
+            ),
+            "links",
+            re.escape("expected a mapping, got ['bottom_plate', 'thruster_1']"),
+            at="links:",
+        ),
+        id="links-a-list",
+    ),
+    # --- simulation periods -------------------------------------------------------------------
+    pytest.param(
+        Bad(
+            edit("  step: 0.01", "  step: 0.003"),
+            "simulation.step",
+            re.escape("step 0.003 s must divide control_period 0.01 s"),
+            at="step:",
+        ),
+        id="step-does-not-divide-control-period",
+    ),
+    pytest.param(
+        Bad(
+            edit("  step: 0.01", "  step: 0.02"),
+            "simulation.step",
+            re.escape("step 0.02 s must divide control_period 0.01 s"),
+            at="step:",
+        ),
+        id="step-longer-than-control-period",
+    ),
+    pytest.param(
+        Bad(
+            edit("  output_period: 0.05", "  output_period: 0.015"),
+            "simulation.output_period",
+            re.escape("output_period 0.015 s must be a multiple of control_period 0.01 s"),
+            at="output_period",
+        ),
+        id="output-period-not-a-multiple",
+    ),
+    pytest.param(
+        Bad(
+            edit("  step: 0.01", "  step: 0"),
+            "simulation.step",
+            re.escape("Input should be greater than 0 (got 0)"),
+            at="step:",
+        ),
+        id="zero-step",
+    ),
+    # --- encoding and empty files -------------------------------------------------------------
+    pytest.param(
+        Bad(
+            edit("a small overlay", "caf\xe9").encode("latin-1"),
+            None,
+            re.escape("cannot read file ('utf-8' codec can't decode byte 0xe9 in position ")
+            + r"\d+"
+            + re.escape(": invalid continuation byte)"),
+        ),
+        id="non-utf8-bytes",
+    ),
+    pytest.param(
+        Bad(
+            edit("a small overlay", "caf\xe9").encode("latin-1"),
+            None,
+            ".*UTF-8.*",
+            line=2,
+        ),
+        id="non-utf8-bytes-line",
+        marks=pytest.mark.xfail(
+            strict=True,
+            reason="gives no line, only a character offset ('in position 31') from the codec; "
+            "should name the line of the bad byte (2)",
+        ),
+    ),
+    pytest.param(
+        Bad(b"", None, ".*empty.*"),
+        id="empty-file",
+        marks=pytest.mark.xfail(
+            strict=True,
+            reason="an empty file reads as {} and says 'name: required key is missing'; "
+            "should say the file is empty",
+        ),
+    ),
+    pytest.param(
+        Bad("# nothing here yet\n\n", None, ".*empty.*"),
+        id="comments-only-file",
+        marks=pytest.mark.xfail(
+            strict=True,
+            reason="a file of comments says 'name: required key is missing'; should say it "
+            "has no content",
+        ),
+    ),
+]
+
+
+@pytest.mark.parametrize("case", LOAD_CASES)
+def test_bad_overlay(folder: Path, case: Bad) -> None:
+    path = write(folder, case.content)
+    pattern = expected_pattern(path, case.key, case.message, case.expected_line())
+    with pytest.raises(SpecError, match=pattern) as err:
+        load_vehicle(path)
+    check(err.value, path, case)
+
+
+@pytest.mark.parametrize(
+    ("case", "what"),
+    [
+        pytest.param(
+            Bad(
+                edit("{volume: 0.0001,", "{density: 1880.0, volume: 0.0001,"), "links.thruster_1", ""
+            ),
+            "both",
+            id="both",
+        ),
+        pytest.param(
+            Bad(
+                edit("{density: 970.0, drag_area: 0.03}", "{drag_area: 0.03}"),
+                "links.bottom_plate",
+                "",
+            ),
+            "neither",
+            id="neither",
+        ),
+    ],
+)
+@pytest.mark.xfail(
+    strict=True,
+    reason="a cross-field check appends the whole entry, cut at 40 characters: "
+    "\"(got {'density': 1880.0, 'volume': 0.0001, '...)\"; it should say which case it is "
+    "(both given / neither given) instead of dumping the truncated mapping",
+)
+def test_density_volume_message_says_what_is_wrong(folder: Path, case: Bad, what: str) -> None:
+    path = write(folder, case.content)
+    with pytest.raises(SpecError) as err:
+        load_vehicle(path)
+    assert err.value.key == case.key
+    assert "(got {" not in err.value.message
+    assert what in err.value.message
+
+
+def test_missing_overlay_file(tmp_path: Path) -> None:
+    path = tmp_path / "nope.yaml"
+    with pytest.raises(SpecError, match="^" + re.escape(f"{path}: file not found") + "$") as err:
+        load_vehicle(path)
+    assert err.value.line is None
+
+
+def test_defaults_value_error_line_is_in_defaults_section(folder: Path) -> None:
+    """The value comes from ``defaults.thruster``: the line is there, not at the thruster."""
+    text = edit("lag: 0.1", "lag: -0.1")
+    path = write(folder, text)
+    with pytest.raises(SpecError) as err:
+        load_vehicle(path)
+    defaults_start = line_with(text, "defaults:")
+    links_start = line_with(text, "links:")
+    assert defaults_start < err.value.line < links_start
+
+
+# --- errors found when compiling against the URDF -----------------------------------------------
+
+
+def joint_block(name: str) -> str:
+    match = re.search(rf'<joint name="{name}" type="fixed">.*?</joint>\n', URDF_TEXT, re.S)
+    assert match, name
+    return match.group(0)
+
+
+@dataclass(frozen=True)
+class BadUrdf:
+    """A broken URDF (written as ``bluerov2.urdf``) and the error it must give."""
+
+    content: str | bytes
+    key: str | None
+    message: str  # regex
+
+
+COMPILE_CASES = [
+    pytest.param(
+        Bad(
+            edit("  bottom_plate: {density", "  bottom_plat: {density"),
+            "links.bottom_plat",
+            re.escape(f"no link 'bottom_plat' in bluerov2.urdf; links are: {URDF_LINKS}"),
+            at="bottom_plat:",
+        ),
+        id="link-not-in-urdf",
+    ),
+    pytest.param(
+        Bad(
+            edit("    link: thruster_5", "    link: thruster_7"),
+            "thrusters.t2.link",
+            re.escape(f"no link 'thruster_7' in bluerov2.urdf; links are: {URDF_LINKS}"),
+            at="thruster_7",
+        ),
+        id="thruster-link-not-in-urdf",
+    ),
+]
+
+
+@pytest.mark.parametrize("case", COMPILE_CASES)
+def test_bad_overlay_against_urdf(folder: Path, case: Bad) -> None:
+    path = write(folder, case.content)
+    load_vehicle(path)  # valid on its own
+    pattern = expected_pattern(path, case.key, case.message, case.expected_line())
+    with pytest.raises(SpecError, match=pattern) as err:
+        compile_path(path)
+    check(err.value, path, case)
+
+
+def test_urdf_file_missing(folder: Path) -> None:
+    path = write(folder, edit("urdf: bluerov2.urdf", "urdf: missing.urdf"))
+    urdf = (folder / "missing.urdf").resolve()
+    with pytest.raises(SpecError, match="^" + re.escape(f"{urdf}: URDF file not found") + "$"):
+        compile_path(path)
+
+
+def test_urdf_is_a_folder(folder: Path) -> None:
+    (folder / "parts").mkdir()
+    path = write(folder, edit("urdf: bluerov2.urdf", "urdf: parts"))
+    urdf = (folder / "parts").resolve()
+    with pytest.raises(SpecError, match="^" + re.escape(f"{urdf}: cannot read URDF (")):
+        compile_path(path)
+
+
+URDF_CASES = [
+    pytest.param(
+        BadUrdf(
+            edit(
+                '<joint name="bottom_plate_joint" type="fixed">',
+                '<joint name="bottom_plate_joint" type="revolute"><axis xyz="0 0 1"/>'
+                '<limit lower="-1" upper="1" effort="1" velocity="1"/>',
+                URDF_TEXT,
+            ),
+            "joint bottom_plate_joint",
+            re.escape(
+                "type 'revolute' is not supported; urblc vehicles are rigid (every joint fixed) "
+                "and thruster rotors are added from the overlay"
+            ),
+        ),
+        id="revolute-joint",
+    ),
+    pytest.param(
+        BadUrdf(
+            edit(
+                '<joint name="thruster_5_joint" type="fixed">',
+                '<joint name="thruster_5_joint" type="continuous"><axis xyz="0 0 1"/>',
+                URDF_TEXT,
+            ),
+            "joint thruster_5_joint",
+            re.escape("type 'continuous' is not supported; ") + ".*",
+        ),
+        id="continuous-joint",
+    ),
+    pytest.param(
+        BadUrdf(URDF_TEXT[: len(URDF_TEXT) // 2], None, re.escape("not a valid URDF (") + ".*"),
+        id="truncated-xml",
+    ),
+    pytest.param(
+        BadUrdf(URDF_TEXT[: len(URDF_TEXT) // 2], None, re.escape("not a valid URDF (") + r".*line \d+.*"),
+        id="truncated-xml-detail",
+        marks=pytest.mark.xfail(
+            strict=True,
+            reason="says \"not a valid URDF ('NoneType' object is not subscriptable)\" (yourdfpy's "
+            "fallback parser fails after lxml); should carry the XML error and its line "
+            "(\"Couldn't find end of Start Tag ... line 302\")",
+        ),
+    ),
+    pytest.param(
+        BadUrdf("this is not xml", None, re.escape("not a valid URDF (") + r".*line \d+.*"),
+        id="not-xml-detail",
+        marks=pytest.mark.xfail(
+            strict=True,
+            reason="says 'not a valid URDF (Invalid input object: NoneType)'; should carry the "
+            "XML error (\"Start tag expected, '<' not found, line 1, column 1\")",
+        ),
+    ),
+    pytest.param(BadUrdf("", None, re.escape("not a valid URDF (") + ".*"), id="empty-urdf"),
+    pytest.param(
+        BadUrdf(URDF_TEXT.replace(joint_block("bottom_plate_joint"), ""), None, re.escape(
+            "URDF must have exactly one root link, found ['base_link', 'bottom_plate']"
+        )),
+        id="two-root-links",
+    ),
+    pytest.param(
+        BadUrdf('<?xml version="1.0"?>\n<robot name="empty"></robot>\n', None, "URDF has no links"),
+        id="no-links",
+    ),
+    pytest.param(
+        BadUrdf(
+            edit('<mass value="0.25"/>', '<mass value="heavy"/>', URDF_TEXT),
+            None,
+            re.escape("not a valid URDF (could not convert string to float: 'heavy')"),
+        ),
+        id="mass-not-a-number",
+    ),
+    pytest.param(
+        BadUrdf(
+            '<?xml version="1.0"?>\n<vehicle name="x"><link name="base_link"/></vehicle>\n',
+            None,
+            re.escape("Pinocchio cannot build the URDF (") + ".*",
+        ),
+        id="root-element-not-robot",
+    ),
+    pytest.param(
+        BadUrdf(
+            URDF_TEXT.replace("GENERATED", "G\xc9N\xc9RATED").encode("latin-1"),
+            None,
+            re.escape("cannot read URDF ('utf-8' codec can't decode byte 0xc9 in position ")
+            + r"\d+: .*\)",
+        ),
+        id="urdf-not-utf8",
+    ),
+]
+
+
+@pytest.mark.parametrize("case", URDF_CASES)
+def test_bad_urdf(folder: Path, case: BadUrdf) -> None:
+    urdf = folder / "bluerov2.urdf"
+    if isinstance(case.content, bytes):
+        urdf.write_bytes(case.content)
+    else:
+        urdf.write_text(case.content, encoding="utf-8")
+    path = write(folder, GOOD)
+    pattern = expected_pattern(urdf.resolve(), case.key, case.message, None)
+    with pytest.raises(SpecError, match=pattern) as err:
+        compile_path(path)
+    assert "\n" not in str(err.value)
+    assert err.value.key == case.key
+    assert err.value.line is None
+
+
+def test_every_spec_error_is_a_urblc_error(folder: Path) -> None:
+    """The CLI catches ``UrblcError``: compile-time errors must be of that family too."""
+    path = write(folder, edit("  bottom_plate: {density", "  bottom_plat: {density"))
+    with pytest.raises(UrblcError):
+        compile_path(path)
