@@ -14,7 +14,7 @@ from builders import box_inertia, single_body
 
 from urblc.runtime.commands import ConstantSource
 from urblc.runtime.dynamics import System
-from urblc.runtime.integrator import ros2_step
+from urblc.runtime.integrator import Stepper
 from urblc.runtime.simulate import Timing, simulate
 
 G = 9.81
@@ -48,8 +48,9 @@ def _spin(body, omega0: np.ndarray, h: float, steps: int) -> np.ndarray:
     q, y = system.initial_state(np.zeros(3), np.zeros(3))
     y[3:6] = omega0
     out = [y[3:6].copy()]
+    stepper = Stepper(system, h)
     for _ in range(steps):
-        q, y = ros2_step(system, q, y, np.zeros(0), h)
+        q, y = stepper.step(q, y, np.zeros(0))
         out.append(y[3:6].copy())
     return np.array(out)
 
@@ -95,8 +96,9 @@ def test_metacentric_oscillation_period_and_energy(tmp_path, axis):
     q, y = system.initial_state(np.zeros(3), rpy)
     h = 1e-3
     angles, energies = [], []
+    stepper = Stepper(system, h)
     for _ in range(round(6 * period / h)):
-        q, y = ros2_step(system, q, y, np.zeros(0), h)
+        q, y = stepper.step(q, y, np.zeros(0))
         up = system.up_in_body(q)  # cos θ = up_z for a single-axis tilt
         angle = math.atan2(-up[1], up[2]) if axis == 0 else math.atan2(up[0], up[2])
         angles.append(angle)

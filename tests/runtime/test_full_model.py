@@ -9,7 +9,7 @@ import steady
 from urblc.resolve import find_profile
 from urblc.runtime.commands import ConstantSource, ProfileSource
 from urblc.runtime.dynamics import System
-from urblc.runtime.integrator import ros2_step
+from urblc.runtime.integrator import Stepper
 from urblc.runtime.reference import reference_run
 from urblc.runtime.simulate import Timing, simulate
 
@@ -71,8 +71,9 @@ def _errors(vehicle, demand, duration, steps):
     out = []
     for h in steps:
         q, y = q0.copy(), y0.copy()
+        stepper = Stepper(system, h)
         for _ in range(round(duration / h)):
-            q, y = ros2_step(system, q, y, u, h)
+            q, y = stepper.step(q, y, u)
         out.append(np.linalg.norm(q[:3] - qr[-1, :3]) + np.linalg.norm(y[:6] - yr[-1, :6]))
     return np.array(out)
 

@@ -58,7 +58,9 @@ simulation:
   output_period: 0.05
 """
 
-TOP_KEYS = "defaults, description, initial, links, name, profiles, simulation, thrusters, urdf, water"
+TOP_KEYS = (
+    "defaults, description, initial, links, name, profiles, simulation, thrusters, urdf, water"
+)
 THRUSTER_KEYS = "axis, direction, link, motor, position, propeller, rotor, supply"
 ONE_OF = re.escape("give exactly one of 'density' [kg/m³] or 'volume' [m³]")
 
@@ -172,13 +174,29 @@ LOAD_CASES = [
     ),
     pytest.param(
         Bad(
-            edit("name: testbot", "name: !!python/object/apply:os.system [echo]"),
+            edit("name: testbot", "name: !!python/name:os.system"),
             None,
             re.escape("invalid YAML: could not determine a constructor for the tag ")
-            + "'tag:yaml.org,2002:python/object/apply:os.system'",
+            + "'tag:yaml.org,2002:python/name:os.system'",
             at="name:",
         ),
         id="yaml-python-tag-refused",
+    ),
+    pytest.param(
+        Bad(
+            edit("  t1: {link", "  t1: !!python/object:os.system {link"),
+            None,
+            re.escape("invalid YAML: could not determine a constructor for the tag ")
+            + "'tag:yaml.org,2002:python/object:os.system'",
+            at="t1:",
+        ),
+        id="yaml-tag-on-mapping-refused",
+        marks=pytest.mark.xfail(
+            strict=True,
+            reason="a tag on a mapping or sequence node is silently dropped (the line-recording "
+            "loader builds collections itself): the file loads as if the tag were not there; "
+            "a safe loader should refuse it as it refuses the same tag on a scalar",
+        ),
     ),
     pytest.param(
         Bad(
@@ -595,7 +613,9 @@ def test_bad_overlay(folder: Path, case: Bad) -> None:
     [
         pytest.param(
             Bad(
-                edit("{volume: 0.0001,", "{density: 1880.0, volume: 0.0001,"), "links.thruster_1", ""
+                edit("{volume: 0.0001,", "{density: 1880.0, volume: 0.0001,"),
+                "links.thruster_1",
+                "",
             ),
             "both",
             id="both",
@@ -743,13 +763,17 @@ URDF_CASES = [
         id="truncated-xml",
     ),
     pytest.param(
-        BadUrdf(URDF_TEXT[: len(URDF_TEXT) // 2], None, re.escape("not a valid URDF (") + r".*line \d+.*"),
+        BadUrdf(
+            URDF_TEXT[: len(URDF_TEXT) // 2],
+            None,
+            re.escape("not a valid URDF (") + r".*line \d+.*",
+        ),
         id="truncated-xml-detail",
         marks=pytest.mark.xfail(
             strict=True,
             reason="says \"not a valid URDF ('NoneType' object is not subscriptable)\" (yourdfpy's "
             "fallback parser fails after lxml); should carry the XML error and its line "
-            "(\"Couldn't find end of Start Tag ... line 302\")",
+            '("Couldn\'t find end of Start Tag ... line 302")',
         ),
     ),
     pytest.param(
@@ -763,9 +787,11 @@ URDF_CASES = [
     ),
     pytest.param(BadUrdf("", None, re.escape("not a valid URDF (") + ".*"), id="empty-urdf"),
     pytest.param(
-        BadUrdf(URDF_TEXT.replace(joint_block("bottom_plate_joint"), ""), None, re.escape(
-            "URDF must have exactly one root link, found ['base_link', 'bottom_plate']"
-        )),
+        BadUrdf(
+            URDF_TEXT.replace(joint_block("bottom_plate_joint"), ""),
+            None,
+            re.escape("URDF must have exactly one root link, found ['base_link', 'bottom_plate']"),
+        ),
         id="two-root-links",
     ),
     pytest.param(

@@ -11,7 +11,7 @@ from urblc.compile.vehicle import CompiledVehicle
 from urblc.errors import SimulationError
 from urblc.runtime.commands import CommandSource
 from urblc.runtime.dynamics import System
-from urblc.runtime.integrator import ros2_step
+from urblc.runtime.integrator import Stepper
 
 
 @dataclass(frozen=True)
@@ -98,7 +98,7 @@ def simulate(
     qs = np.empty((rows, system.nq))
     ys = np.empty((rows, system.ny))
     us = np.zeros((rows, system.n))
-    h = timing.step
+    stepper = Stepper(system, timing.step)
     row = 0
     u = np.zeros(system.n)
     for k in range(periods + 1):
@@ -110,8 +110,8 @@ def simulate(
             row += 1
         if k == periods:
             break
-        for i in range(substeps):
-            q, y = ros2_step(system, q, y, u, h, t + i * h)
+        for _ in range(substeps):
+            q, y = stepper.step(q, y, u)
         if not (np.isfinite(y[0]) and np.all(np.isfinite(y))):
             raise SimulationError(
                 f"the simulation diverged at t = {t:.3f} s; try a smaller --step"

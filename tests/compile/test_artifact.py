@@ -1,0 +1,312 @@
+"""The build artifact: a lossless round trip, and clean ``ArtifactError``s for bad files.
+
+Cases marked ``xfail(strict=True)`` describe what a user *should* see where the current
+behaviour is wrong; the reason says what happens today.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from urblc.compile.artifact import VERSION, load, save
+from urblc.compile.thrusters import ThrusterParams
+from urblc.compile.vehicle import CompiledVehicle
+from urblc.errors import ArtifactError
+
+TIGHT = {"rtol": 0, "atol": 1e-15}
+
+
+@pytest.fixture(scope="module")
+def artifact(bluerov2: CompiledVehicle, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp("artifact") / "bluerov2.urblc"
+    save(bluerov2, path)
+    return path
+
+
+@pytest.fixture(scope="module")
+def loaded(artifact: Path) -> CompiledVehicle:
+    return load(artifact)
+
+
+@pytest.fixture(scope="module")
+def arrays(artifact: Path) -> dict[str, np.ndarray]:
+    with np.load(artifact, allow_pickle=False) as npz:
+        return {key: npz[key] for key in npz.files}
+
+
+def rewrite(path: Path, arrays: dict[str, np.ndarray], **changes) -> Path:
+    """Write ``arrays`` as an npz at ``path``; a change of ``None`` drops that array."""
+    out = dict(arrays)
+    for key, value in changes.items():
+        if value is None:
+            out.pop(key)
+        else:
+            out[key] = value
+    with path.open("wb") as f:
+        np.savez(f, **out)
+    return path
+
+
+def header(arrays: dict[str, np.ndarray]) -> dict:
+    return json.loads(str(arrays["header"]))
+
+
+def with_header(arrays: dict[str, np.ndarray], **fields) -> np.ndarray:
+    return np.array(json.dumps({**header(arrays), **fields}, sort_keys=True))
+
+
+# --- round trip ---------------------------------------------------------------------------------
+
+
+def test_artifact_is_a_zip_without_pickles(artifact: Path, arrays: dict[str, np.ndarray]) -> None:
+    assert artifact.read_bytes()[:4] == b"PK\x03\x04"
+    assert all(a.dtype != object for a in arrays.values())
+    head = header(arrays)
+    assert head["format"] == "urblc-artifact"
+    assert head["version"] == VERSION
+
+
+def test_round_trip_scalars_and_names(bluerov2: CompiledVehicle, loaded: CompiledVehicle) -> None:
+    assert loaded.name == bluerov2.name
+    assert loaded.description == bluerov2.description
+    assert loaded.mass == bluerov2.mass
+    assert loaded.fluid_density == bluerov2.fluid_density
+    assert loaded.gravity == bluerov2.gravity
+    assert (loaded.step, loaded.control_period, loaded.output_period) == (
+        bluerov2.step,
+        bluerov2.control_period,
+        bluerov2.output_period,
+    )
+    assert loaded.thruster_names == bluerov2.thruster_names
+    assert [link.name for link in loaded.links] == [link.name for link in bluerov2.links]
+    assert loaded.unmodelled_links == bluerov2.unmodelled_links
+    assert loaded.source == bluerov2.source
+    assert loaded.profiles_dir == bluerov2.profiles_dir
+    assert loaded.urdf_text == bluerov2.urdf_text
+    assert loaded.volume == pytest.approx(bluerov2.volume, rel=1e-15)
+    assert loaded.net_buoyancy == pytest.approx(bluerov2.net_buoyancy, rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    "attr",
+    [
+        "cg",
+        "damping",
+        "buoyancy",
+        "thruster_axes",
+        "thruster_positions",
+        "initial_position",
+        "initial_rpy",
+        "cb",
+    ],
+)
+def test_round_trip_arrays(bluerov2: CompiledVehicle, loaded: CompiledVehicle, attr: str) -> None:
+    expected = getattr(bluerov2, attr)
+    actual = getattr(loaded, attr)
+    assert actual.shape == expected.shape
+    np.testing.assert_allclose(actual, expected, **TIGHT)
+
+
+def test_round_trip_thruster_params(bluerov2: CompiledVehicle, loaded: CompiledVehicle) -> None:
+    for name in ThrusterParams.FIELDS:
+        np.testing.assert_array_equal(
+            getattr(loaded.thrusters, name), getattr(bluerov2.thrusters, name), err_msg=name
+        )
+
+
+def test_round_trip_link_fields(bluerov2: CompiledVehicle, loaded: CompiledVehicle) -> None:
+    for a, b in zip(loaded.links, bluerov2.links, strict=True):
+        assert (a.name, a.mass, a.volume, a.drag, a.rotational_drag) == (
+            b.name,
+            b.mass,
+            b.volume,
+            b.drag,
+            b.rotational_drag,
+        )
+        np.testing.assert_array_equal(a.com, b.com)
+        np.testing.assert_array_equal(a.cob, b.cob)
+
+
+def test_round_trip_allocation(bluerov2: CompiledVehicle, loaded: CompiledVehicle) -> None:
+    np.testing.assert_allclose(loaded.allocation.matrix, bluerov2.allocation.matrix, **TIGHT)
+    assert loaded.allocation.rank == bluerov2.allocation.rank == 6
+    np.testing.assert_allclose(
+        loaded.allocation.wrench_max, bluerov2.allocation.wrench_max, rtol=1e-14
+    )
+
+
+def test_round_trip_model(bluerov2: CompiledVehicle, loaded: CompiledVehicle) -> None:
+    a, b = loaded.model, bluerov2.model
+    assert (a.nq, a.nv, a.njoints, a.nframes) == (b.nq, b.nv, b.njoints, b.nframes)
+    assert list(a.names) == list(b.names)
+    for ia, ib in zip(a.inertias, b.inertias, strict=True):
+        assert ia.mass == pytest.approx(ib.mass, rel=1e-15, abs=1e-300)
+        np.testing.assert_allclose(ia.lever, ib.lever, **TIGHT)
+        np.testing.assert_allclose(ia.inertia, ib.inertia, rtol=0, atol=1e-18)
+    for pa, pb in zip(a.jointPlacements, b.jointPlacements, strict=True):
+        np.testing.assert_allclose(pa.homogeneous, pb.homogeneous, **TIGHT)
+    np.testing.assert_array_equal(a.gravity.linear, b.gravity.linear)
+
+
+def test_save_load_save_is_byte_stable(
+    loaded: CompiledVehicle, artifact: Path, tmp_path: Path
+) -> None:
+    again = tmp_path / "again.urblc"
+    save(loaded, again)
+    with np.load(artifact) as first, np.load(again) as second:
+        assert sorted(first.files) == sorted(second.files)
+        for key in first.files:
+            np.testing.assert_array_equal(first[key], second[key], err_msg=key)
+
+
+def test_save_leaves_no_temp_file(bluerov2: CompiledVehicle, tmp_path: Path) -> None:
+    save(bluerov2, tmp_path / "v.urblc")
+    assert [p.name for p in tmp_path.iterdir()] == ["v.urblc"]
+
+
+# --- bad files ----------------------------------------------------------------------------------
+
+
+def test_other_version_says_rebuild(arrays: dict[str, np.ndarray], tmp_path: Path) -> None:
+    path = rewrite(tmp_path / "old.urblc", arrays, header=with_header(arrays, version=VERSION + 1))
+    message = (
+        f"{path}: artifact format version {VERSION + 1}, this urblc reads version {VERSION}; "
+        "rebuild it with `urblc build`"
+    )
+    with pytest.raises(ArtifactError, match="^" + re.escape(message) + "$"):
+        load(path)
+
+
+def test_missing_version_says_rebuild(arrays: dict[str, np.ndarray], tmp_path: Path) -> None:
+    head = header(arrays)
+    del head["version"]
+    path = rewrite(tmp_path / "nov.urblc", arrays, header=np.array(json.dumps(head)))
+    with pytest.raises(ArtifactError, match=re.escape("rebuild it with `urblc build`")):
+        load(path)
+
+
+def test_other_format_is_not_an_artifact(arrays: dict[str, np.ndarray], tmp_path: Path) -> None:
+    path = rewrite(tmp_path / "x.urblc", arrays, header=with_header(arrays, format="other-tool"))
+    with pytest.raises(
+        ArtifactError, match="^" + re.escape(f"{path}: not a urblc build artifact") + "$"
+    ):
+        load(path)
+
+
+@pytest.mark.parametrize("keep", [0, 10, 4096, 0.5, -100, -22, -1], ids=str)
+def test_truncated_artifact(artifact: Path, tmp_path: Path, keep: float) -> None:
+    data = artifact.read_bytes()
+    n = (
+        int(len(data) * keep)
+        if isinstance(keep, float)
+        else (keep if keep >= 0 else len(data) + keep)
+    )
+    path = tmp_path / "cut.urblc"
+    path.write_bytes(data[:n])
+    with pytest.raises(
+        ArtifactError, match="^" + re.escape(f"{path}: not a urblc build artifact (")
+    ):
+        load(path)
+
+
+def test_corrupted_bytes_inside(artifact: Path, tmp_path: Path) -> None:
+    data = bytearray(artifact.read_bytes())
+    middle = len(data) // 2
+    data[middle : middle + 64] = bytes(64)
+    path = tmp_path / "bitrot.urblc"
+    path.write_bytes(bytes(data))
+    with pytest.raises(ArtifactError, match=re.escape(f"{path}: ") + ".*CRC"):
+        load(path)
+
+
+def test_random_bytes(tmp_path: Path) -> None:
+    path = tmp_path / "noise.urblc"
+    path.write_bytes(np.random.default_rng(1).bytes(300))
+    with pytest.raises(ArtifactError, match="^" + re.escape(f"{path}: not a urblc build artifact")):
+        load(path)
+
+
+def test_not_found(tmp_path: Path) -> None:
+    path = tmp_path / "nope.urblc"
+    with pytest.raises(
+        ArtifactError, match="^" + re.escape(f"{path}: build artifact not found") + "$"
+    ):
+        load(path)
+
+
+def test_object_array_is_refused_not_unpickled(
+    arrays: dict[str, np.ndarray], tmp_path: Path
+) -> None:
+    path = rewrite(tmp_path / "pickle.urblc", arrays, header=np.array([{"a": 1}], dtype=object))
+    with pytest.raises(ArtifactError, match=r"not a urblc build artifact \(.*allow_pickle"):
+        load(path)
+
+
+@pytest.mark.parametrize(
+    ("changes", "detail"),
+    [
+        pytest.param({"damping": None}, "'damping'", id="missing-array"),
+        pytest.param({"model": np.array("garbage")}, ".*", id="garbage-model"),
+        pytest.param({"header": np.array("{not json")}, ".*", id="header-not-json"),
+        pytest.param({"link_table": np.zeros((3, 10))}, ".*", id="link-table-wrong-length"),
+        pytest.param({"cg": np.array("abc")}, ".*", id="cg-not-numbers"),
+    ],
+)
+def test_corrupted_content(
+    arrays: dict[str, np.ndarray], tmp_path: Path, changes: dict, detail: str
+) -> None:
+    path = rewrite(tmp_path / "bad.urblc", arrays, **changes)
+    prefix = re.escape(f"{path}: corrupted urblc build artifact (")
+    with pytest.raises(ArtifactError, match="^" + prefix + detail + r"\)$") as err:
+        load(path)
+    assert "\n" not in str(err.value)
+
+
+def test_missing_scalar_in_header(arrays: dict[str, np.ndarray], tmp_path: Path) -> None:
+    head = header(arrays)
+    del head["scalars"]["mass"]
+    path = rewrite(tmp_path / "bad.urblc", arrays, header=np.array(json.dumps(head)))
+    with pytest.raises(ArtifactError, match=re.escape("corrupted urblc build artifact ('mass')")):
+        load(path)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="a header that is valid JSON but not an object (here [1, 2]) escapes as "
+    "AttributeError: 'list' object has no attribute 'get' (a traceback in the CLI)",
+)
+def test_header_not_an_object(arrays: dict[str, np.ndarray], tmp_path: Path) -> None:
+    path = rewrite(tmp_path / "bad.urblc", arrays, header=np.array(json.dumps([1, 2])))
+    with pytest.raises(ArtifactError, match="urblc build artifact"):
+        load(path)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="a zip/npz that is not ours (no 'header' entry) says \"corrupted urblc build "
+    "artifact ('header')\"; it was never a urblc artifact: should say 'not a urblc build "
+    "artifact'",
+)
+def test_foreign_npz_is_not_an_artifact(tmp_path: Path) -> None:
+    path = tmp_path / "foreign.urblc"
+    with path.open("wb") as f:
+        np.savez(f, a=np.arange(3))
+    with pytest.raises(ArtifactError, match="^" + re.escape(f"{path}: not a urblc build artifact")):
+        load(path)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="per-thruster arrays of the wrong length (thruster_lag with 2 entries for 6 "
+    "thrusters) load without complaint; `urblc run` then dies with a ValueError traceback "
+    "(operands could not be broadcast together with shapes (2,) (6,))",
+)
+def test_inconsistent_thruster_arrays(arrays: dict[str, np.ndarray], tmp_path: Path) -> None:
+    path = rewrite(tmp_path / "bad.urblc", arrays, thruster_lag=np.full(2, 0.1))
+    with pytest.raises(ArtifactError, match="corrupted urblc build artifact"):
+        load(path)

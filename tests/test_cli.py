@@ -1,0 +1,621 @@
+"""The ``urblc`` command line: help, build, profiles, run, and one-line errors.
+
+In-process through ``click.testing.CliRunner`` (stderr read apart from stdout), plus one
+real subprocess of the installed console script. Cases marked ``xfail(strict=True)``
+describe what a user *should* see where the current behaviour is wrong; the reason says
+what happens today.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import inspect
+import json
+import logging
+import os
+import shutil
+import subprocess
+import sys
+import zipfile
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner, Result
+
+from urblc import __version__
+from urblc.cli import main
+from urblc.compile.vehicle import CompiledVehicle
+from urblc.errors import SimulationError
+
+REPO = Path(__file__).resolve().parents[1]
+VEHICLE = REPO / "vehicles" / "bluerov2" / "vehicle.yaml"
+URDF = REPO / "urdf" / "bluerov2.urdf"
+HEADER_START = "time [s],x [m]"
+
+
+def make_runner() -> CliRunner:
+    """A runner that keeps stderr apart (click < 8.2 needs ``mix_stderr=False``)."""
+    if "mix_stderr" in inspect.signature(CliRunner.__init__).parameters:
+        return CliRunner(mix_stderr=False)
+    return CliRunner()
+
+
+def invoke(*args: str | Path) -> Result:
+    return make_runner().invoke(main, [str(a) for a in args])
+
+
+def ok(result: Result) -> Result:
+    assert result.exit_code == 0, (result.output, result.exception)
+    assert result.exception is None
+    return result
+
+
+def assert_one_line_error(result: Result, *fragments: str) -> str:
+    """Exit status 1, nothing on stdout, ONE ``urblc: error:`` line on stderr, no traceback."""
+    assert not isinstance(result.exception, Exception) or isinstance(
+        result.exception, SystemExit
+    ), f"uncaught {type(result.exception).__name__}: {result.exception}"
+    assert result.exit_code == 1, (result.exit_code, result.output)
+    assert result.stdout == ""
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1, result.stderr
+    line = lines[0]
+    assert line.startswith("urblc: error: "), line
+    assert "Traceback" not in result.output
+    for fragment in fragments:
+        assert fragment in line, f"{fragment!r} not in {line!r}"
+    return line
+
+
+def files_in(folder: Path) -> list[str]:
+    return sorted(p.name for p in folder.iterdir())
+
+
+# --- fixtures: one build, one run from the YAML ---------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def work(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return tmp_path_factory.mktemp("cli")
+
+
+@pytest.fixture(scope="module")
+def build_result(work: Path) -> Result:
+    return ok(invoke("build", VEHICLE, "-o", work / "b.urblc"))
+
+
+@pytest.fixture(scope="module")
+def artifact(build_result: Result, work: Path) -> Path:
+    return work / "b.urblc"
+
+
+@pytest.fixture(scope="module")
+def yaml_csv(work: Path) -> Path:
+    target = work / "f.csv"
+    ok(invoke("run", "--vehicle", VEHICLE, "--profile", "forward", "--duration", "2", "-o", target))
+    return target
+
+
+@pytest.fixture
+def out(tmp_path: Path) -> Path:
+    """An empty folder for the outputs of one test."""
+    folder = tmp_path / "out"
+    folder.mkdir()
+    return folder
+
+
+# --- help ----------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("flag", ["--help", "-h"])
+def test_group_help(flag: str) -> None:
+    result = ok(invoke(flag))
+    for command in ("build", "run", "profiles"):
+        assert f"  {command} " in result.stdout
+    assert "--version" in result.stdout
+    assert "ENU" in result.stdout
+
+
+@pytest.mark.parametrize(
+    ("command", "options"),
+    [
+        pytest.param("build", ["--output", "-o", "--json", "--no-artifact", "VEHICLE"], id="build"),
+        pytest.param(
+            "run",
+            ["--vehicle", "--profile", "--duration", "--output", "-o", "--step", "--output-period"],
+            id="run",
+        ),
+        pytest.param("profiles", ["--vehicle"], id="profiles"),
+    ],
+)
+def test_command_help(command: str, options: list[str]) -> None:
+    result = ok(invoke(command, "--help"))
+    assert result.stdout.startswith(f"Usage: main {command}") or f"{command}" in result.stdout
+    for option in options:
+        assert option in result.stdout, option
+    assert result.stderr == ""
+
+
+def test_version() -> None:
+    assert ok(invoke("--version")).stdout.strip() == f"urblc, version {__version__}"
+
+
+def test_usage_errors_exit_2() -> None:
+    missing = invoke("run")
+    assert missing.exit_code == 2
+    assert "Missing option '--profile'" in missing.stderr
+    bad = invoke("run", "--profile", "forward", "--duration", "soon")
+    assert bad.exit_code == 2
+    assert "'soon' is not a valid float" in bad.stderr
+
+
+# --- build ---------------------------------------------------------------------------------------
+
+
+def test_build_prints_summary(build_result: Result, bluerov2: CompiledVehicle) -> None:
+    text = build_result.stdout
+    lines = text.splitlines()
+    assert lines[0].startswith("bluerov2: ")
+    mass = next(line for line in lines if line.strip().startswith("mass"))
+    assert f"{bluerov2.mass:.4f} kg" in mass
+    buoyancy = next(line for line in lines if line.strip().startswith("net buoyancy"))
+    assert f"{bluerov2.net_buoyancy:+.3f} N" in buoyancy
+    assert any(line.strip().startswith("rank 6, condition number") for line in lines)
+    assert "thrust allocation B" in text
+    assert build_result.stderr == ""
+
+
+def test_build_writes_artifact(build_result: Result, artifact: Path) -> None:
+    assert build_result.stdout.splitlines()[-1] == f"wrote {artifact}"
+    assert zipfile.is_zipfile(artifact)
+    assert not [p for p in artifact.parent.iterdir() if p.name.endswith(".tmp")]
+
+
+def test_build_json(tmp_path: Path, bluerov2: CompiledVehicle) -> None:
+    target = tmp_path / "j.urblc"
+    result = ok(invoke("build", VEHICLE, "--json", "-o", target))
+    data = json.loads(result.stdout)
+    for key in ("mass_kg", "net_buoyancy_N", "allocation_rank", "warnings"):
+        assert key in data, key
+    assert data["mass_kg"] == pytest.approx(bluerov2.mass, rel=1e-12)
+    assert data["net_buoyancy_N"] == pytest.approx(bluerov2.net_buoyancy, rel=1e-12)
+    assert data["allocation_rank"] == 6
+    assert isinstance(data["warnings"], list)
+    assert np.array(data["allocation_matrix"]).shape == (6, 6)
+    assert data["thrusters"] == ["t1", "t2", "t3", "t4", "t5", "t6"]
+    assert data["artifact"] == str(target)
+    assert target.exists()
+
+
+def test_build_no_artifact_writes_nothing(tmp_path: Path) -> None:
+    runner = make_runner()
+    with runner.isolated_filesystem(temp_dir=tmp_path) as cwd:
+        result = ok(runner.invoke(main, ["build", str(VEHICLE), "--no-artifact", "--json"]))
+        assert json.loads(result.stdout)["artifact"] is None
+        assert os.listdir(cwd) == []
+
+
+def test_build_default_output_is_name_in_cwd(tmp_path: Path) -> None:
+    runner = make_runner()
+    with runner.isolated_filesystem(temp_dir=tmp_path) as cwd:
+        result = ok(runner.invoke(main, ["build", str(VEHICLE)]))
+        assert os.listdir(cwd) == ["bluerov2.urblc"]
+        assert result.stdout.splitlines()[-1] == "wrote bluerov2.urblc"
+
+
+# --- profiles ------------------------------------------------------------------------------------
+
+
+def test_profiles_lists_bundled(artifact: Path) -> None:
+    default = ok(invoke("profiles"))
+    names = [line.split()[0] for line in default.stdout.splitlines()]
+    for name in ("forward", "yaw", "composite"):
+        assert name in names
+    assert names == sorted(names)
+    forward = next(line for line in default.stdout.splitlines() if line.startswith("forward "))
+    assert "60.0 s" in forward
+    from_artifact = ok(invoke("profiles", "--vehicle", artifact))
+    assert from_artifact.stdout == default.stdout
+
+
+# --- run -----------------------------------------------------------------------------------------
+
+
+def test_run_writes_csv(yaml_csv: Path) -> None:
+    text = yaml_csv.read_text()
+    header, *rows = text.splitlines()
+    assert header.startswith(HEADER_START)
+    assert len(rows) == 41  # 2 s at the 0.05 s output period, both ends
+    times = [float(row.split(",")[0]) for row in rows]
+    assert times[0] == 0.0
+    assert times[-1] == pytest.approx(2.0)
+    assert all(len(row.split(",")) == len(header.split(",")) for row in rows)
+
+
+def test_run_reports(artifact: Path, out: Path) -> None:
+    target = out / "f.csv"
+    result = ok(
+        invoke("run", "--vehicle", artifact, "--profile", "forward", "--duration", "2", "-o", target)
+    )
+    first, second = result.stdout.splitlines()
+    assert first.startswith("bluerov2 / forward: 2.00 s simulated in ")
+    assert "final position (+" in first
+    assert second == f"wrote {target} (41 rows)"
+    assert files_in(out) == ["f.csv"]
+
+
+def test_run_from_artifact_is_byte_identical(artifact: Path, yaml_csv: Path, out: Path) -> None:
+    target = out / "a.csv"
+    ok(invoke("run", "--vehicle", artifact, "--profile", "forward", "--duration", "2", "-o", target))
+    assert target.read_bytes() == yaml_csv.read_bytes()
+
+
+def test_run_default_output_is_profile_name_in_cwd(artifact: Path, tmp_path: Path) -> None:
+    runner = make_runner()
+    with runner.isolated_filesystem(temp_dir=tmp_path) as cwd:
+        args = ["run", "--vehicle", str(artifact), "--profile", "yaw", "--duration", "0.5"]
+        ok(runner.invoke(main, args))
+        assert os.listdir(cwd) == ["yaw.csv"]
+
+
+def test_run_profile_file(artifact: Path, out: Path, tmp_path: Path) -> None:
+    profile = tmp_path / "spin.yaml"
+    profile.write_text("segments:\n  - {duration: 0.5, thrusters: {t5: 0.2, t6: 0.2}}\n")
+    target = out / "spin.csv"
+    result = ok(invoke("run", "--vehicle", artifact, "--profile", profile, "-o", target))
+    assert "bluerov2 / spin: 0.50 s" in result.stdout
+    rows = target.read_text().splitlines()
+    assert len(rows) == 1 + 11
+    header = rows[0].split(",")
+    t5 = header.index("t5_command [1]")
+    assert float(rows[-1].split(",")[t5]) == pytest.approx(0.2)
+
+
+def test_console_script_subprocess(artifact: Path, yaml_csv: Path, tmp_path: Path) -> None:
+    """The installed ``urblc`` entry point, in a real process."""
+    script = Path(sys.executable).with_name("urblc")
+    exe = str(script) if script.exists() else shutil.which("urblc")
+    assert exe, "the urblc console script is not installed"
+    target = tmp_path / "sub.csv"
+    args = ["run", "--vehicle", str(artifact), "--profile", "forward", "--duration", "2"]
+    proc = subprocess.run(
+        [exe, *args, "-o", str(target)], capture_output=True, text=True, timeout=120, check=False
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr == ""
+    assert proc.stdout.splitlines()[-1] == f"wrote {target} (41 rows)"
+    assert target.read_bytes() == yaml_csv.read_bytes()
+
+
+# --- errors --------------------------------------------------------------------------------------
+
+
+def bad_vehicle_yaml(folder: Path) -> tuple[Path, int]:
+    """The BlueROV2 overlay with a negative gravity; returns it and the line of the error."""
+    text = VEHICLE.read_text(encoding="utf-8")
+    text = text.replace("urdf: ../../urdf/bluerov2.urdf", f"urdf: {URDF}")
+    old = "  gravity: 9.81"
+    assert text.count(old) == 1
+    text = text.replace(old, "  gravity: -9.81")
+    path = folder / "bad_vehicle.yaml"
+    path.write_text(text, encoding="utf-8")
+    line = next(i for i, s in enumerate(text.splitlines(), 1) if "gravity: -9.81" in s)
+    return path, line
+
+
+def test_unknown_profile(artifact: Path, out: Path) -> None:
+    result = invoke("run", "--vehicle", artifact, "--profile", "nope", "-o", out / "x.csv")
+    assert_one_line_error(
+        result,
+        "no profile 'nope' for vehicle bluerov2; profiles are: backward, composite, forward, ",
+        "yaw",
+    )
+    assert files_in(out) == []
+
+
+@pytest.mark.parametrize("command", ["run", "build"])
+def test_bad_vehicle_file(tmp_path: Path, out: Path, command: str) -> None:
+    path, line = bad_vehicle_yaml(tmp_path)
+    if command == "run":
+        args = ["run", "--vehicle", path, "--profile", "forward", "-o", out / "x.csv"]
+    else:
+        args = ["build", path, "-o", out / "b.urblc"]
+    result = invoke(*args)
+    assert_one_line_error(
+        result, f"{path}:{line}: water.gravity: Input should be greater than 0 (got -9.81)"
+    )
+    assert files_in(out) == []
+
+
+@pytest.mark.parametrize("command", ["run", "build", "profiles"])
+def test_vehicle_file_not_found(tmp_path: Path, out: Path, command: str) -> None:
+    missing = tmp_path / "nope.yaml"
+    if command == "run":
+        args = ["run", "--vehicle", missing, "--profile", "forward", "-o", out / "x.csv"]
+        expected = f"{missing}: vehicle file not found"
+    elif command == "build":
+        args = ["build", missing, "-o", out / "b.urblc"]
+        expected = f"{missing}: file not found"
+    else:
+        args = ["profiles", "--vehicle", missing]
+        expected = f"{missing}: vehicle file not found"
+    assert_one_line_error(invoke(*args), expected)
+    assert files_in(out) == []
+
+
+def random_artifact(folder: Path) -> Path:
+    path = folder / "noise.urblc"
+    path.write_bytes(np.random.default_rng(7).bytes(2000))
+    return path
+
+
+def foreign_zip(folder: Path) -> Path:
+    path = folder / "foreign.urblc"
+    with zipfile.ZipFile(path, "w") as zf:
+        zf.writestr("hello.txt", "not a vehicle")
+    return path
+
+
+def truncated_artifact(folder: Path, artifact: Path) -> Path:
+    path = folder / "cut.urblc"
+    data = artifact.read_bytes()
+    path.write_bytes(data[: len(data) // 2])
+    return path
+
+
+CORRUPT = [
+    pytest.param(lambda folder, artifact: random_artifact(folder), id="random-bytes"),
+    pytest.param(lambda folder, artifact: foreign_zip(folder), id="foreign-zip"),
+    pytest.param(truncated_artifact, id="truncated"),
+]
+
+
+@pytest.mark.parametrize("make", CORRUPT)
+def test_corrupt_artifact_is_one_line(artifact: Path, tmp_path: Path, out: Path, make) -> None:
+    bad = make(tmp_path, artifact)
+    result = invoke("run", "--vehicle", bad, "--profile", "forward", "-o", out / "x.csv")
+    assert_one_line_error(result, str(bad))
+    assert files_in(out) == []
+
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        pytest.param(
+            CORRUPT[0].values[0],
+            id="random-bytes",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="a .urblc file that is not a zip is read as a YAML overlay: \"cannot "
+                "read file ('utf-8' codec can't decode byte 0x.. in position 0 ...)\"",
+            ),
+        ),
+        pytest.param(
+            CORRUPT[1].values[0],
+            id="foreign-zip",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="a zip that is not ours says \"corrupted urblc build artifact "
+                "('header')\" instead of 'not a urblc build artifact'",
+            ),
+        ),
+        pytest.param(
+            CORRUPT[2].values[0],
+            id="truncated",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="a truncated artifact is no longer recognised as a zip by "
+                "zipfile.is_zipfile, so it is parsed as YAML: \"cannot read file ('utf-8' "
+                "codec can't decode byte ...)\"",
+            ),
+        ),
+    ],
+)
+def test_corrupt_artifact_message(artifact: Path, tmp_path: Path, out: Path, make) -> None:
+    bad = make(tmp_path, artifact)
+    result = invoke("run", "--vehicle", bad, "--profile", "forward", "-o", out / "x.csv")
+    assert_one_line_error(result, f"{bad}: not a urblc build artifact")
+
+
+@pytest.mark.parametrize("command", ["run", "build"])
+def test_output_folder_missing(artifact: Path, tmp_path: Path, command: str) -> None:
+    target = tmp_path / "no" / "such" / ("x.csv" if command == "run" else "b.urblc")
+    if command == "run":
+        args = ["run", "--vehicle", artifact, "--profile", "forward", "-o", target]
+    else:
+        args = ["build", VEHICLE, "-o", target]
+    assert_one_line_error(invoke(*args), f"{target}: folder {target.parent} does not exist")
+    assert files_in(tmp_path) == []
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        pytest.param(
+            ["--step", "0.003"], "step 0.003 s must divide the control period 0.01 s", id="step"
+        ),
+        pytest.param(
+            ["--step", "0"], "step must be a positive number of seconds, got 0.0", id="zero-step"
+        ),
+        pytest.param(
+            ["--output-period", "0.015"],
+            "output period 0.015 s must be a multiple of the control period 0.01 s",
+            id="output-period",
+        ),
+        pytest.param(
+            ["--duration", "-1"],
+            "duration must be a positive number of seconds, got -1.0",
+            id="negative-duration",
+        ),
+        pytest.param(
+            ["--duration", "0"],
+            "duration must be a positive number of seconds, got 0.0",
+            id="zero-duration",
+        ),
+    ],
+)
+def test_bad_run_options(artifact: Path, out: Path, options: list[str], message: str) -> None:
+    result = invoke("run", "--vehicle", artifact, "--profile", "forward", *options, "-o", out / "x.csv")
+    assert_one_line_error(result, message)
+    assert files_in(out) == []
+
+
+def test_profile_file_not_found(artifact: Path, tmp_path: Path, out: Path) -> None:
+    missing = tmp_path / "nope.yaml"
+    result = invoke("run", "--vehicle", artifact, "--profile", missing, "-o", out / "x.csv")
+    assert_one_line_error(result, f"{missing}: profile file not found")
+    assert files_in(out) == []
+
+
+def test_bad_profile_file(artifact: Path, tmp_path: Path, out: Path) -> None:
+    profile = tmp_path / "bad.yaml"
+    profile.write_text("segments:\n  - duration: -1\n    demand: {}\n")
+    result = invoke("run", "--vehicle", artifact, "--profile", profile, "-o", out / "x.csv")
+    assert_one_line_error(
+        result, f"{profile}:2: segments[0].duration: Input should be greater than 0 (got -1)"
+    )
+    assert files_in(out) == []
+
+
+def test_profile_with_unknown_thruster(artifact: Path, tmp_path: Path, out: Path) -> None:
+    profile = tmp_path / "t9.yaml"
+    profile.write_text("segments:\n  - duration: 1\n    thrusters: {t9: 0.5}\n")
+    result = invoke("run", "--vehicle", artifact, "--profile", profile, "-o", out / "x.csv")
+    assert_one_line_error(
+        result,
+        f"{profile}:3: segments[0].thrusters.t9: no thruster 't9' on this vehicle; "
+        "thrusters are: t1, t2, t3, t4, t5, t6",
+    )
+    assert files_in(out) == []
+
+
+# --- a failed run leaves nothing behind -----------------------------------------------------------
+
+
+def disk_full_atomic_write(real):
+    """``atomic_write`` whose file fails half-way through, as on a full disk."""
+
+    @contextlib.contextmanager
+    def wrapper(path, mode="w") -> Iterator:
+        with real(path, mode) as handle:
+
+            class Full:
+                def write(self, text: str) -> int:
+                    handle.write(text[: len(text) // 2])
+                    handle.flush()
+                    raise OSError(errno.ENOSPC, "No space left on device")
+
+            yield Full()
+
+    return wrapper
+
+
+@pytest.fixture
+def disk_full(monkeypatch: pytest.MonkeyPatch) -> None:
+    import urblc.runtime.recorder as recorder
+
+    monkeypatch.setattr(recorder, "atomic_write", disk_full_atomic_write(recorder.atomic_write))
+
+
+def test_failed_write_leaves_no_csv_and_no_temp(artifact: Path, out: Path, disk_full) -> None:
+    result = invoke("run", "--vehicle", artifact, "--profile", "forward", "--duration", "1",
+                    "-o", out / "x.csv")  # fmt: skip
+    assert result.exit_code != 0
+    assert files_in(out) == []
+
+
+def test_failed_write_keeps_the_old_csv(artifact: Path, out: Path, disk_full) -> None:
+    target = out / "x.csv"
+    target.write_text("old results\n")
+    result = invoke("run", "--vehicle", artifact, "--profile", "forward", "--duration", "1",
+                    "-o", target)  # fmt: skip
+    assert result.exit_code != 0
+    assert files_in(out) == ["x.csv"]
+    assert target.read_text() == "old results\n"
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="an OSError while writing the CSV (disk full, permission denied) is not a "
+    "UrblcError: it escapes the CLI as a traceback instead of one 'urblc: error:' line",
+)
+def test_failed_write_is_one_line(artifact: Path, out: Path, disk_full) -> None:
+    target = out / "x.csv"
+    result = invoke("run", "--vehicle", artifact, "--profile", "forward", "--duration", "1",
+                    "-o", target)  # fmt: skip
+    assert_one_line_error(result, str(target), "No space left on device")
+
+
+def test_simulation_error_leaves_no_csv(
+    artifact: Path, out: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import urblc.runtime.simulate as simulate
+
+    def diverge(*args, **kwargs):
+        raise SimulationError("state diverged at t = 0.42 s")
+
+    monkeypatch.setattr(simulate, "simulate", diverge)
+    result = invoke("run", "--vehicle", artifact, "--profile", "forward", "-o", out / "x.csv")
+    assert_one_line_error(result, "state diverged at t = 0.42 s")
+    assert files_in(out) == []
+
+
+# --- noise from the URDF parsers ------------------------------------------------------------------
+
+
+@contextlib.contextmanager
+def no_log_handlers() -> Iterator[None]:
+    """Logging as outside pytest: no root handlers, so warnings reach stderr (lastResort)."""
+    root = logging.getLogger()
+    saved = root.handlers[:]
+    root.handlers.clear()
+    try:
+        yield
+    finally:
+        root.handlers[:] = saved
+
+
+@pytest.mark.parametrize(
+    "urdf",
+    [
+        pytest.param(
+            URDF.read_text(encoding="utf-8")[:10000],
+            id="truncated-urdf",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="yourdfpy logs \"Couldn't find end of Start Tag ...\" and \"Using "
+                "different parsing approach.\" to stderr before urblc's own error line: 3 "
+                "lines where one is promised",
+            ),
+        ),
+        pytest.param(
+            '<?xml version="1.0"?>\n<vehicle name="x"><link name="base_link"/></vehicle>\n',
+            id="root-not-robot",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="urdfdom (C++, inside Pinocchio) prints \"Error: Could not find the "
+                "'robot' element in the xml file / at line 112 in .../model.cpp\" on fd 2 "
+                "before urblc's own error line",
+            ),
+        ),
+    ],
+)
+def test_bad_urdf_is_one_line_on_stderr(
+    tmp_path: Path, out: Path, capfd: pytest.CaptureFixture, urdf: str
+) -> None:
+    (tmp_path / "broken.urdf").write_text(urdf, encoding="utf-8")
+    text = VEHICLE.read_text(encoding="utf-8").replace(
+        "urdf: ../../urdf/bluerov2.urdf", "urdf: broken.urdf"
+    )
+    vehicle = tmp_path / "vehicle.yaml"
+    vehicle.write_text(text, encoding="utf-8")
+    capfd.readouterr()
+    with no_log_handlers():
+        result = invoke("build", vehicle, "-o", out / "b.urblc")
+    native = capfd.readouterr()
+    assert_one_line_error(result, str((tmp_path / "broken.urdf").resolve()))
+    assert native.err == "" and native.out == ""
+    assert files_in(out) == []
