@@ -36,6 +36,11 @@ URDF = REPO / "urdf" / "bluerov2.urdf"
 HEADER_START = "time [s],x [m]"
 
 
+def rows_for(duration: float, vehicle: CompiledVehicle) -> int:
+    """CSV rows of a run: one per output period, both ends."""
+    return round(duration / vehicle.output_period) + 1
+
+
 def make_runner() -> CliRunner:
     """A runner that keeps stderr apart (click < 8.2 needs ``mix_stderr=False``)."""
     if "mix_stderr" in inspect.signature(CliRunner.__init__).parameters:
@@ -133,7 +138,8 @@ def test_group_help(flag: str) -> None:
 )
 def test_command_help(command: str, options: list[str]) -> None:
     result = ok(invoke(command, "--help"))
-    assert result.stdout.startswith(f"Usage: main {command}") or f"{command}" in result.stdout
+    assert result.stdout.startswith("Usage: ")
+    assert f" {command} [OPTIONS]" in result.stdout.splitlines()[0]
     for option in options:
         assert option in result.stdout, option
     assert result.stderr == ""
@@ -224,32 +230,38 @@ def test_profiles_lists_bundled(artifact: Path) -> None:
 # --- run -----------------------------------------------------------------------------------------
 
 
-def test_run_writes_csv(yaml_csv: Path) -> None:
+def test_run_writes_csv(yaml_csv: Path, bluerov2: CompiledVehicle) -> None:
     text = yaml_csv.read_text()
     header, *rows = text.splitlines()
     assert header.startswith(HEADER_START)
-    assert len(rows) == 41  # 2 s at the 0.05 s output period, both ends
+    assert len(rows) == rows_for(2.0, bluerov2)
     times = [float(row.split(",")[0]) for row in rows]
     assert times[0] == 0.0
     assert times[-1] == pytest.approx(2.0)
     assert all(len(row.split(",")) == len(header.split(",")) for row in rows)
 
 
-def test_run_reports(artifact: Path, out: Path) -> None:
+def test_run_reports(artifact: Path, out: Path, bluerov2: CompiledVehicle) -> None:
     target = out / "f.csv"
     result = ok(
-        invoke("run", "--vehicle", artifact, "--profile", "forward", "--duration", "2", "-o", target)
+        invoke(
+            "run", "--vehicle", artifact, "--profile", "forward", "--duration", "2", "-o", target
+        )
     )
     first, second = result.stdout.splitlines()
     assert first.startswith("bluerov2 / forward: 2.00 s simulated in ")
     assert "final position (+" in first
-    assert second == f"wrote {target} (41 rows)"
+    assert second == f"wrote {target} ({rows_for(2.0, bluerov2)} rows)"
     assert files_in(out) == ["f.csv"]
 
 
 def test_run_from_artifact_is_byte_identical(artifact: Path, yaml_csv: Path, out: Path) -> None:
     target = out / "a.csv"
-    ok(invoke("run", "--vehicle", artifact, "--profile", "forward", "--duration", "2", "-o", target))
+    ok(
+        invoke(
+            "run", "--vehicle", artifact, "--profile", "forward", "--duration", "2", "-o", target
+        )
+    )
     assert target.read_bytes() == yaml_csv.read_bytes()
 
 
@@ -261,20 +273,24 @@ def test_run_default_output_is_profile_name_in_cwd(artifact: Path, tmp_path: Pat
         assert os.listdir(cwd) == ["yaw.csv"]
 
 
-def test_run_profile_file(artifact: Path, out: Path, tmp_path: Path) -> None:
+def test_run_profile_file(
+    artifact: Path, out: Path, tmp_path: Path, bluerov2: CompiledVehicle
+) -> None:
     profile = tmp_path / "spin.yaml"
     profile.write_text("segments:\n  - {duration: 0.5, thrusters: {t5: 0.2, t6: 0.2}}\n")
     target = out / "spin.csv"
     result = ok(invoke("run", "--vehicle", artifact, "--profile", profile, "-o", target))
     assert "bluerov2 / spin: 0.50 s" in result.stdout
     rows = target.read_text().splitlines()
-    assert len(rows) == 1 + 11
+    assert len(rows) == 1 + rows_for(0.5, bluerov2)
     header = rows[0].split(",")
     t5 = header.index("t5_command [1]")
     assert float(rows[-1].split(",")[t5]) == pytest.approx(0.2)
 
 
-def test_console_script_subprocess(artifact: Path, yaml_csv: Path, tmp_path: Path) -> None:
+def test_console_script_subprocess(
+    artifact: Path, yaml_csv: Path, tmp_path: Path, bluerov2: CompiledVehicle
+) -> None:
     """The installed ``urblc`` entry point, in a real process."""
     script = Path(sys.executable).with_name("urblc")
     exe = str(script) if script.exists() else shutil.which("urblc")
@@ -286,7 +302,7 @@ def test_console_script_subprocess(artifact: Path, yaml_csv: Path, tmp_path: Pat
     )
     assert proc.returncode == 0, proc.stderr
     assert proc.stderr == ""
-    assert proc.stdout.splitlines()[-1] == f"wrote {target} (41 rows)"
+    assert proc.stdout.splitlines()[-1] == f"wrote {target} ({rows_for(2.0, bluerov2)} rows)"
     assert target.read_bytes() == yaml_csv.read_bytes()
 
 
@@ -389,7 +405,7 @@ def test_corrupt_artifact_is_one_line(artifact: Path, tmp_path: Path, out: Path,
             id="random-bytes",
             marks=pytest.mark.xfail(
                 strict=True,
-                reason="a .urblc file that is not a zip is read as a YAML overlay: \"cannot "
+                reason='a .urblc file that is not a zip is read as a YAML overlay: "cannot '
                 "read file ('utf-8' codec can't decode byte 0x.. in position 0 ...)\"",
             ),
         ),
@@ -398,7 +414,7 @@ def test_corrupt_artifact_is_one_line(artifact: Path, tmp_path: Path, out: Path,
             id="foreign-zip",
             marks=pytest.mark.xfail(
                 strict=True,
-                reason="a zip that is not ours says \"corrupted urblc build artifact "
+                reason='a zip that is not ours says "corrupted urblc build artifact '
                 "('header')\" instead of 'not a urblc build artifact'",
             ),
         ),
@@ -435,14 +451,14 @@ def test_output_folder_missing(artifact: Path, tmp_path: Path, command: str) -> 
     ("options", "message"),
     [
         pytest.param(
-            ["--step", "0.003"], "step 0.003 s must divide the control period 0.01 s", id="step"
+            ["--step", "0.003"], "step 0.003 s must divide the control period {cp} s", id="step"
         ),
         pytest.param(
             ["--step", "0"], "step must be a positive number of seconds, got 0.0", id="zero-step"
         ),
         pytest.param(
             ["--output-period", "0.015"],
-            "output period 0.015 s must be a multiple of the control period 0.01 s",
+            "output period 0.015 s must be a multiple of the control period {cp} s",
             id="output-period",
         ),
         pytest.param(
@@ -457,9 +473,15 @@ def test_output_folder_missing(artifact: Path, tmp_path: Path, command: str) -> 
         ),
     ],
 )
-def test_bad_run_options(artifact: Path, out: Path, options: list[str], message: str) -> None:
-    result = invoke("run", "--vehicle", artifact, "--profile", "forward", *options, "-o", out / "x.csv")
-    assert_one_line_error(result, message)
+def test_bad_run_options(
+    artifact: Path, out: Path, bluerov2: CompiledVehicle, options: list[str], message: str
+) -> None:
+    """Messages name the vehicle's control period ({cp}); 0.003 and 0.015 fit neither 0.01
+    nor 0.02."""
+    result = invoke(
+        "run", "--vehicle", artifact, "--profile", "forward", *options, "-o", out / "x.csv"
+    )
+    assert_one_line_error(result, message.format(cp=bluerov2.control_period))
     assert files_in(out) == []
 
 
@@ -586,7 +608,7 @@ def no_log_handlers() -> Iterator[None]:
             id="truncated-urdf",
             marks=pytest.mark.xfail(
                 strict=True,
-                reason="yourdfpy logs \"Couldn't find end of Start Tag ...\" and \"Using "
+                reason='yourdfpy logs "Couldn\'t find end of Start Tag ..." and "Using '
                 "different parsing approach.\" to stderr before urblc's own error line: 3 "
                 "lines where one is promised",
             ),
@@ -596,7 +618,7 @@ def no_log_handlers() -> Iterator[None]:
             id="root-not-robot",
             marks=pytest.mark.xfail(
                 strict=True,
-                reason="urdfdom (C++, inside Pinocchio) prints \"Error: Could not find the "
+                reason='urdfdom (C++, inside Pinocchio) prints "Error: Could not find the '
                 "'robot' element in the xml file / at line 112 in .../model.cpp\" on fd 2 "
                 "before urblc's own error line",
             ),

@@ -17,7 +17,7 @@ from urblc.runtime.simulate import Timing, simulate
 @pytest.fixture(scope="module")
 def forward(bluerov2):
     profile = find_profile(bluerov2, "forward")
-    timing = Timing.for_vehicle(bluerov2)
+    timing = Timing(0.02, 0.02, 0.1)  # fixed steps: the balances below are checked to 1e-5
     source = ProfileSource(profile, bluerov2, timing.control_period, profile.duration)
     return simulate(bluerov2, source, profile.duration, timing)
 
@@ -58,7 +58,7 @@ def test_forward_profile_is_steady_straight_and_rises_with_net_buoyancy(bluerov2
 
 
 def test_drifting_vehicle_rises_at_net_buoyancy_over_drag(bluerov2):
-    traj = simulate(bluerov2, ConstantSource(np.zeros(6)), 10.0)
+    traj = simulate(bluerov2, ConstantSource(np.zeros(6)), 10.0)  # default, adaptive steps
     w = (traj.q[-1, 2] - traj.q[-21, 2]) / (traj.time[-1] - traj.time[-21])
     assert w == pytest.approx(bluerov2.net_buoyancy / bluerov2.damping[2, 2], rel=1e-4)
 
@@ -84,3 +84,15 @@ def test_integrator_converges_at_second_order(bluerov2):
     ratios = err[:-1] / err[1:]
     assert np.all((ratios > 3.5) & (ratios < 4.6)), (err, ratios)
     assert err[1] < 1e-3  # the default-sized step is sub-millimetre here
+
+
+def test_default_adaptive_timing_is_within_a_millimetre_of_the_reference(bluerov2):
+    """The bundled defaults (adaptive steps, interpolated rows) against Radau."""
+    u = bluerov2.allocation.demand_to_command(np.array([0.5, 0.2, -0.3, 0.0, 0.0, 0.3]))
+    system = System(bluerov2)
+    q0, y0 = system.initial_state(np.zeros(3), np.zeros(3))
+    timing = Timing.for_vehicle(bluerov2)
+    traj = simulate(bluerov2, ConstantSource(u), 8.0, timing, system)
+    qr, _ = reference_run(system, q0, y0, lambda t: u, timing.output_period, 8.0)
+    error = np.linalg.norm(traj.q[:, :3] - qr[:, :3], axis=1).max()
+    assert error < 1e-3

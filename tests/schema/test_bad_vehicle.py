@@ -574,7 +574,7 @@ LOAD_CASES = [
         id="non-utf8-bytes-line",
         marks=pytest.mark.xfail(
             strict=True,
-            reason="gives no line, only a character offset ('in position 31') from the codec; "
+            reason="gives no line, only a character offset ('in position 30') from the codec; "
             "should name the line of the bad byte (2)",
         ),
     ),

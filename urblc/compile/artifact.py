@@ -42,6 +42,7 @@ def save(vehicle: CompiledVehicle, path: Path) -> None:
             "step": vehicle.step,
             "control_period": vehicle.control_period,
             "output_period": vehicle.output_period,
+            "tolerance": vehicle.tolerance,
         },
     }
     arrays = {
@@ -119,6 +120,7 @@ def load(path: Path) -> CompiledVehicle:
             step=scalars["step"],
             control_period=scalars["control_period"],
             output_period=scalars["output_period"],
+            tolerance=scalars["tolerance"],
             initial_position=arrays["initial_position"],
             initial_rpy=arrays["initial_rpy"],
             urdf_text=str(arrays["urdf"]),

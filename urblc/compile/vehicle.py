@@ -38,9 +38,10 @@ class CompiledVehicle:
     thrusters: ThrusterParams
     thruster_axes: np.ndarray  # n×3 unit thrust axes, root frame
     thruster_positions: np.ndarray  # n×3 rotor centres, root frame [m]
-    step: float  # [s] default integrator step
+    step: float  # [s] largest integrator step
     control_period: float  # [s]
     output_period: float  # [s]
+    tolerance: float  # local error per step (0: fixed steps)
     initial_position: np.ndarray  # [m]
     initial_rpy: np.ndarray  # [rad]
     urdf_text: str
@@ -165,6 +166,7 @@ def compile_vehicle(loaded: LoadedVehicle) -> CompiledVehicle:
         step=sim.step,
         control_period=sim.control_period,
         output_period=sim.output_period,
+        tolerance=sim.tolerance,
         initial_position=np.array(spec.initial.position),
         initial_rpy=np.array(spec.initial.rpy),
         urdf_text=info.text,

@@ -16,7 +16,13 @@ from urblc.schema.profile import LoadedProfile
 
 
 class CommandSource(Protocol):
-    """Anything that can say what the thrusters should do at time t [s]."""
+    """Anything that can say what the thrusters should do at time t [s].
+
+    A source that knows its future may also have ``held_until(k, period) -> int``: the
+    first control period after period k whose command differs; the integrator then takes
+    steps longer than a control period where nothing changes. Without it (a live
+    controller), every control period is a fresh sample.
+    """
 
     def command(self, t: float) -> np.ndarray:
         """Per-thruster commands u ∈ [−1, 1]."""
@@ -39,11 +45,18 @@ class ProfileSource:
         for i in np.flatnonzero(np.any(demand != 0.0, axis=1)):
             commands[i] += alloc.demand_to_command(demand[i])
         self.commands = np.clip(commands, -1.0, 1.0)
+        changed = np.any(np.diff(self.commands, axis=0) != 0.0, axis=1)
+        self._changes = np.flatnonzero(changed) + 1  # periods whose command differs
 
     def command(self, t: float) -> np.ndarray:
         """Commands held over the control period that contains t."""
         i = min(int(round(t / self.period)), len(self.commands) - 1)
         return self.commands[i]
+
+    def held_until(self, k: int, period: float) -> int:
+        """First control period after k whose command differs (lets the integrator stride)."""
+        i = int(np.searchsorted(self._changes, k, side="right"))
+        return int(self._changes[i]) if i < len(self._changes) else len(self.commands)
 
 
 class ConstantSource:
@@ -55,3 +68,7 @@ class ConstantSource:
     def command(self, t: float) -> np.ndarray:
         """The fixed commands."""
         return self.commands
+
+    def held_until(self, k: int, period: float) -> int:
+        """Never changes."""
+        return 1 << 62

@@ -49,7 +49,7 @@ class Stepper:
     ``tests/runtime/test_integrator.py`` checks it against ``System.rhs``.
     """
 
-    def __init__(self, system: System, h: float) -> None:
+    def __init__(self, system: System, h: float, tolerance: float = 1e-6) -> None:
         if system.forces and any(type(f).__name__ != "FieldModel" for f in system.forces):
             raise ValueError("the fused stepper knows the field model only")
         self.system = system
@@ -66,19 +66,34 @@ class Stepper:
         i = np.arange(nv, nv + n)  # currents
         V = np.arange(nv + n, ny)  # lagged voltages
         rows = np.arange(n)
-        # L @ z, z = [y, e]: rows [tau (nv) | di/dt (n) | v_a (n) | slip (n)]
-        L = np.zeros((nv + 3 * n, ny + 3))
+        # lin = L @ z, z = [y, e, u·V_s]; rows of lin:
+        #   [tau (nv) | dy/dt of currents and voltages (2n) | k_m ω (n) | k_m/η v_a (n)
+        #    | slip (n) | slip (n) | v_a (n)]
+        self.r_rates = slice(nv, nv + 2 * n)
+        self.r_kmw = slice(nv + 2 * n, nv + 3 * n)
+        self.r_kva = slice(nv + 3 * n, nv + 4 * n)
+        self.r_slip2 = slice(nv + 4 * n, nv + 6 * n)
+        self.r_slip = slice(nv + 4 * n, nv + 5 * n)
+        self.r_va = slice(nv + 6 * n, nv + 7 * n)
+        L = np.zeros((nv + 7 * n, ny + 3 + n))
+        e = slice(ny, ny + 3)
+        target = np.arange(ny + 3, ny + 3 + n)
         L[:6, :6] = -D
-        L[:6, ny:] = K
+        L[:6, e] = K
         L[:6, w] = -p.Bt[:, n:] * p.kloss  # −k_loss s, as a couple on the root
         L[6 + rows, i] = p.dir * p.k
         L[6 + rows, w] = -(p.d + p.kloss)
         L[nv + rows, V] = 1.0 / p.L
         L[nv + rows, i] = -p.R / p.L
         L[nv + rows, w] = -p.k * p.dir / p.L
-        L[nv + n : nv + 2 * n, :6] = p.G
-        L[nv + 2 * n + rows, w] = p.kr * p.dir
-        L[nv + 2 * n :, :6] = -p.G
+        L[nv + n + rows, target] = 1.0 / p.lag
+        L[nv + n + rows, V] = -1.0 / p.lag
+        L[nv + 2 * n + rows, w] = p.km
+        L[nv + 3 * n : nv + 4 * n, :6] = p.km_eta[:, None] * p.G
+        for block in (4, 5):
+            L[nv + block * n + rows, w] = p.kr * p.dir
+            L[nv + block * n : nv + (block + 1) * n, :6] = -p.G
+        L[nv + 6 * n :, :6] = p.G
         self.L = L
         # tau += N @ [thrust; k_m/η v_a slip]
         N = np.zeros((nv, 2 * n))
@@ -86,67 +101,99 @@ class Stepper:
         N[:6, n:] = -p.Bt[:, n:] * p.dir
         N[6 + rows, n + rows] = -p.dir
         self.N = N
-        self.z = np.zeros(ny + 3)
+        self.z = np.zeros(ny + 3 + n)
+        self.ny = ny
         self.tn = np.zeros(2 * n)
-        # W pieces for this h
-        gh = GAMMA * h
-        self.gh = gh
-        self.body_winv = np.linalg.inv(np.eye(6) - gh * system.body_jacobian)
-        inv_j = 1.0 / p.J
-        self.a0 = gh * (p.d + p.kloss) * inv_j
-        self.a1 = gh * p.km_eta * p.kr * inv_j
-        self.one_b = 1.0 + gh * p.R / p.L
-        self.cj = gh * p.dir * p.k * inv_j
-        self.cl = gh * p.dir * p.k / p.L
-        self.cjcl = self.cj * self.cl
-        self.cw = -gh * p.dir * inv_j * p.km_eta  # × (slip − v_a): γh ∂ω̇/∂v_a
         self.G = p.G
-        self.gh_l = gh / p.L  # −γh ∂(di/dt)/∂V
-        self.vfac = 1.0 / (1.0 + gh / p.lag)  # the command lag's (diagonal) block
-        self.inv_lag = 1.0 / p.lag
         self.vsup = p.vsup
-        self.kmv = p.km
-        self.km_eta = p.km_eta
+        self._coef: dict[float, tuple] = {}
+        # error weights of the embedded first-order solution: position/attitude tangent
+        # [m, rad], body twist [m/s, rad/s], lagged voltages [fraction of the supply];
+        # rotor speeds and currents are slaved to those (stiff) and left out
+        self.atol_q = tolerance
+        self.atol_nu = tolerance
+        self.atol_v = tolerance * p.vsup
+
+    def _coefficients(self, h: float) -> tuple:
+        """The parts of W that depend on h only (cached per step size)."""
+        coef = self._coef.get(h)
+        if coef is None:
+            p = self.system.prop
+            gh = GAMMA * h
+            inv_j = 1.0 / p.J
+            one_b = 1.0 + gh * p.R / p.L
+            cj = gh * p.dir * p.k * inv_j
+            cl = gh * p.dir * p.k / p.L
+            coef = (
+                np.linalg.inv(np.eye(6) - gh * self.system.body_jacobian),
+                1.0 + gh * (p.d + p.kloss) * inv_j,  # 1 + a, less its v_a part
+                gh * p.km_eta * p.kr * inv_j,  # ∂a/∂v_a
+                one_b,
+                cj,
+                cl,
+                cj * cl,
+                -gh * p.dir * inv_j * p.km_eta,  # × (slip − v_a): γh ∂ω̇/∂v_a
+                gh / p.L,  # −γh ∂(di/dt)/∂V
+                1.0 / (1.0 + gh / p.lag),  # the command lag's (diagonal) block
+            )
+            if len(self._coef) > 64:
+                self._coef.clear()
+            self._coef[h] = coef
+        return coef
 
     def rhs(
         self, q: np.ndarray, y: np.ndarray, target: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """dy/dt at (q, y) for supply voltage targets u·V_s, and the axial speeds and slips."""
-        n, nv = self.n, self.nv
+        nv, ny = self.nv, self.ny
         x, yy, zz, w = q[3:7].tolist()
         z = self.z
-        z[: len(y)] = y
-        z[len(y) :] = (2.0 * (x * zz - w * yy), 2.0 * (yy * zz + w * x), 1.0 - 2.0 * (x * x + yy * yy))
+        z[:ny] = y
+        z[ny : ny + 3] = (
+            2.0 * (x * zz - w * yy),
+            2.0 * (yy * zz + w * x),
+            1.0 - 2.0 * (x * x + yy * yy),
+        )
+        z[ny + 3 :] = target
         lin = self.L @ z
-        va = lin[nv + n : nv + 2 * n]
-        slip = lin[nv + 2 * n :]
-        tn = self.tn
-        np.multiply(self.kmv * np.abs(y[6:nv]), slip, out=tn[:n])
-        np.multiply(self.km_eta * va, slip, out=tn[n:])
-        tau = lin[:nv] + self.N @ tn
-        f = np.empty(len(y))
+        tn = self.tn  # [thrust = k_m |ω| slip ; k_m/η v_a slip]
+        np.abs(lin[self.r_kmw], out=tn[: self.n])
+        tn[self.n :] = lin[self.r_kva]
+        tn *= lin[self.r_slip2]
         sysm = self.system
-        f[:nv] = sysm.pin.aba(sysm.model, sysm.data, q, y[:nv], tau)
-        f[nv : self.ns] = lin[nv : nv + n]
-        f[self.ns :] = (target - y[self.ns :]) * self.inv_lag
-        return f, va, slip
+        acc = sysm.pin.aba(sysm.model, sysm.data, q, y[:nv], lin[:nv] + self.N @ tn)
+        return np.concatenate((acc, lin[self.r_rates])), lin[self.r_va], lin[self.r_slip]
 
-    def step(self, q: np.ndarray, y: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Advance (q, y) by h with commands u held."""
-        h, nv, ns = self.h, self.nv, self.ns
+    def step(
+        self, q: np.ndarray, y: np.ndarray, u: np.ndarray, h: float | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Advance (q, y) by h (default: the stepper's) with commands u held."""
+        q_next, y_next, _ = self.step_with_error(q, y, u, self.h if h is None else h, False)
+        return q_next, y_next
+
+    def step_with_error(
+        self, q: np.ndarray, y: np.ndarray, u: np.ndarray, h: float, estimate: bool = True
+    ) -> tuple[np.ndarray, np.ndarray, float]:
+        """One step and its error estimate against the embedded first-order solution.
+
+        The estimate is y_{n+1} − (y_n + h k1) = h (k1 + k2) / 2, scaled component-wise
+        by tol·(1 + |y|) (see ``__init__``), max norm: ≤ 1 accepts.
+        """
+        nv, ns = self.nv, self.ns
         integrate = self.system.pin.integrate
         model = self.system.model
+        (winv, one_a0, a1, one_b, cj, cl, cjcl, cw0, gh_l, vfac) = self._coefficients(h)
         target = u * self.vsup
         f0, va, slip = self.rhs(q, y, target)
         # per-thruster 2×2 blocks of W⁻¹ and the coupling of ω to ν
-        one_a = 1.0 + self.a0 + self.a1 * va
-        inv_det = 1.0 / (one_a * self.one_b + self.cjcl)
-        P = self.one_b * inv_det
-        Q = self.cj * inv_det
+        one_a = one_a0 + a1 * va
+        inv_det = 1.0 / (one_a * one_b + cjcl)
+        P = one_b * inv_det
+        Q = cj * inv_det
         R = one_a * inv_det
-        S = self.cl * inv_det
-        cw = self.cw * (slip - va)
-        winv, G, gh_l, vfac = self.body_winv, self.G, self.gh_l, self.vfac
+        S = cl * inv_det
+        cw = cw0 * (slip - va)
+        G = self.G
 
         def solve(r: np.ndarray) -> np.ndarray:
             k_nu = winv @ r[:6]
@@ -162,4 +209,11 @@ class Stepper:
         f1 -= 2.0 * k1
         k2 = solve(f1)
         q_next = integrate(model, q, (0.5 * h) * (y[:nv] + y1[:nv]))
-        return q_next, y + h * (1.5 * k1 + 0.5 * k2)
+        y_next = y + h * (1.5 * k1 + 0.5 * k2)
+        if not estimate:
+            return q_next, y_next, 0.0
+        half = 0.5 * h
+        e_q = np.abs(half * (y1[:6] - y[:6])) / (self.atol_q + self.atol_q * np.abs(y[:6]))
+        e_nu = np.abs(half * (k1[:6] + k2[:6])) / (self.atol_nu + self.atol_nu * np.abs(y[:6]))
+        e_v = np.abs(half * (k1[ns:] + k2[ns:])) / (self.atol_v + self.atol_v * np.abs(y[ns:]))
+        return q_next, y_next, max(e_q.max(), e_nu.max(), e_v.max() if len(e_v) else 0.0)

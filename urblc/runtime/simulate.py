@@ -27,11 +27,20 @@ class Trajectory:
 
 @dataclass(frozen=True)
 class Timing:
-    """The three periods of a run [s]; each divides the next."""
+    """How a run is sampled [s] and how accurately it is integrated.
+
+    Commands are sampled and held for ``control_period``; a CSV row is written every
+    ``output_period`` (a multiple of it). The integrator takes steps of at most ``step``,
+    shortened where the command changes or a row is due. With ``tolerance`` > 0 the step
+    adapts (halving / doubling) so that each step's error estimate stays below
+    ``tolerance`` (metres, radians, m/s and rad/s; the lagged voltage in units of the
+    supply); with ``tolerance`` = 0 every step is exactly ``step``.
+    """
 
     step: float
     control_period: float
     output_period: float
+    tolerance: float = 0.0
 
     @classmethod
     def for_vehicle(
@@ -40,12 +49,14 @@ class Timing:
         step: float | None = None,
         control_period: float | None = None,
         output_period: float | None = None,
+        tolerance: float | None = None,
     ) -> Timing:
-        """Vehicle defaults overridden by what is given; checked for divisibility."""
+        """Vehicle defaults overridden by what is given; checked."""
         timing = cls(
             step if step is not None else vehicle.step,
             control_period if control_period is not None else vehicle.control_period,
             output_period if output_period is not None else vehicle.output_period,
+            tolerance if tolerance is not None else vehicle.tolerance,
         )
         for name, value in (
             ("step", timing.step),
@@ -54,10 +65,8 @@ class Timing:
         ):
             if not (value > 0 and math.isfinite(value)):
                 raise SimulationError(f"{name} must be a positive number of seconds, got {value}")
-        if _ratio(timing.control_period, timing.step) is None:
-            raise SimulationError(
-                f"step {timing.step} s must divide the control period {timing.control_period} s"
-            )
+        if not (timing.tolerance >= 0 and math.isfinite(timing.tolerance)):
+            raise SimulationError(f"tolerance must be 0 or positive, got {timing.tolerance}")
         if _ratio(timing.output_period, timing.control_period) is None:
             raise SimulationError(
                 f"output period {timing.output_period} s must be a multiple of the control "
@@ -70,6 +79,62 @@ def _ratio(big: float, small: float) -> int | None:
     r = big / small
     k = round(r)
     return k if k >= 1 and abs(r - k) <= 1e-9 * r else None
+
+
+class _Integrator:
+    """Advances a state over intervals with a held command: fixed or adaptive steps.
+
+    Rows due inside a step are interpolated (dense output): configuration along the
+    constant-twist geodesic between the step's ends (``pin.interpolate``, exact for a
+    steady screw motion), the rest linearly. The step controller bounds the
+    interpolation error with the step's own (its estimate is the first-order
+    solution's error, of the same order as the linear interpolant's).
+    """
+
+    MIN_STEP = 1e-7  # [s] below this the run is declared diverged
+
+    def __init__(self, system: System, timing: Timing) -> None:
+        self.system = system
+        self.stepper = Stepper(system, timing.step, timing.tolerance or 1.0)
+        self.h_max = timing.step
+        self.adaptive = timing.tolerance > 0
+        self.h = min(timing.step, 1e-3) if self.adaptive else timing.step
+        self.steps = 0
+        self.rejected = 0
+
+    def advance(self, q, y, u, t0: float, t1: float, outputs: list[float], emit):
+        """Integrate from t0 to t1 with u held; call ``emit(t, q, y)`` at each output time."""
+        step = self.stepper.step_with_error
+        interpolate = self.system.pin.interpolate
+        model = self.system.model
+        t = t0
+        pending = list(outputs)
+        while t1 - t > 1e-12 * max(1.0, t1):
+            last = t1 - t <= self.h * (1 + 1e-9)
+            h = t1 - t if last else self.h
+            q1, y1, err = step(q, y, u, h, self.adaptive)
+            if self.adaptive and not err <= 1.0:  # also catches NaN
+                self.rejected += 1
+                self.h = min(self.h, h) / 2
+                if self.h < self.MIN_STEP:
+                    raise SimulationError(
+                        f"the simulation diverged at t = {t:.6f} s (step below "
+                        f"{self.MIN_STEP} s); check the vehicle's parameters"
+                    )
+                continue
+            t_next = t1 if last else t + h
+            while pending and pending[0] <= t_next + 1e-9 * h:
+                tau = pending.pop(0)
+                if abs(tau - t_next) <= 1e-9 * h:
+                    emit(tau, q1, y1)
+                else:
+                    theta = (tau - t) / h
+                    emit(tau, interpolate(model, q, q1, theta), y + theta * (y1 - y))
+            q, y, t = q1, y1, t_next
+            self.steps += 1
+            if self.adaptive and err < 0.2 and not last and self.h * 2 <= self.h_max * (1 + 1e-9):
+                self.h *= 2  # the estimate scales with h²: doubling keeps it below 0.8
+        return q, y
 
 
 def simulate(
@@ -90,30 +155,38 @@ def simulate(
         vehicle.initial_position if position is None else position,
         vehicle.initial_rpy if rpy is None else rpy,
     )
-    substeps = _ratio(timing.control_period, timing.step) or 1
-    per_output = _ratio(timing.output_period, timing.control_period) or 1
-    periods = max(1, math.ceil(duration / timing.control_period - 1e-9))
-    rows = periods // per_output + 1
-    times = np.empty(rows)
+    period = timing.control_period
+    per_output = _ratio(timing.output_period, period) or 1
+    periods = max(1, math.ceil(duration / period - 1e-9))
+    row_periods = [*range(0, periods, per_output), periods]
+    rows = len(row_periods)
+    times = np.array(row_periods, dtype=float) * period
     qs = np.empty((rows, system.nq))
     ys = np.empty((rows, system.ny))
     us = np.zeros((rows, system.n))
-    stepper = Stepper(system, timing.step)
-    row = 0
-    u = np.zeros(system.n)
-    for k in range(periods + 1):
-        t = k * timing.control_period
-        if k < periods:  # the last row shows the command that led to it
-            u = source.command(t)
-        if k % per_output == 0 and row < rows:
-            times[row], qs[row], ys[row], us[row] = t, q, y, u
-            row += 1
-        if k == periods:
-            break
-        for _ in range(substeps):
-            q, y = stepper.step(q, y, u)
-        if not (np.isfinite(y[0]) and np.all(np.isfinite(y))):
+    integrator = _Integrator(system, timing)
+    held = getattr(source, "held_until", None)
+    qs[0], ys[0] = q, y
+    row, k = 1, 0
+    u = source.command(0.0)
+    us[0] = u
+
+    def emit(t: float, q_row: np.ndarray, y_row: np.ndarray) -> None:
+        nonlocal row
+        qs[row], ys[row], us[row] = q_row, y_row, u
+        row += 1
+
+    while k < periods:
+        u = source.command(k * period)
+        end = min(periods, held(k, period)) if held is not None else k + 1
+        end = max(end, k + 1)
+        due = [times[r] for r in range(row, rows) if row_periods[r] <= end]
+        q, y = integrator.advance(q, y, u, k * period, end * period, due, emit)
+        if not np.all(np.isfinite(y)):
             raise SimulationError(
-                f"the simulation diverged at t = {t:.3f} s; try a smaller --step"
+                f"the simulation diverged before t = {end * period:.3f} s; try a smaller step"
             )
-    return Trajectory(times[:row], qs[:row], ys[:row], us[:row], periods * substeps)
+        if end < periods and row_periods[row - 1] == end:
+            us[row - 1] = source.command(end * period)  # a row shows the command from then on
+        k = end
+    return Trajectory(times, qs, ys, us, integrator.steps)

@@ -124,13 +124,20 @@ class Thruster(Frozen):
 
 
 class Simulation(Frozen):
-    """Default time steps of a run (the CLI may override them)."""
+    """Default time steps and accuracy of a run (the CLI may override them)."""
 
-    step: Positive = Field(0.01, description="integrator step [s]; divides control_period")
+    step: Positive = Field(0.1, description="largest integrator step [s]")
     control_period: Positive = Field(
-        0.01, description="commands are sampled and held for this period [s]"
+        0.02, description="commands are sampled and held for this period [s]"
     )
-    output_period: Positive = Field(0.05, description="one CSV row per this period [s]")
+    output_period: Positive = Field(
+        0.1, description="one CSV row per this period [s]; a multiple of control_period"
+    )
+    tolerance: NonNegative = Field(
+        1e-6,
+        description="local error per step [m, rad, m/s, rad/s; voltage in units of the "
+        "supply]; 0 = fixed steps of 'step'",
+    )
 
 
 class InitialPose(Frozen):
@@ -221,12 +228,6 @@ def load_vehicle(path: Path | str) -> LoadedVehicle:
                 }
     spec = validate(VehicleSpec, data, lines)
     sim = spec.simulation
-    ratio = sim.control_period / sim.step
-    if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
-        raise lines.error(
-            ("simulation", "step"),
-            f"step {sim.step} s must divide control_period {sim.control_period} s",
-        )
     ratio = sim.output_period / sim.control_period
     if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
         raise lines.error(

@@ -103,6 +103,7 @@ thrusters:
   t6: {link: thruster_6, axis: [0.0, 0.0, 1.0], direction: 1}
 
 simulation:
-  step: 0.02            # [s]  (max position error 0.55 mm over the 60 s forward profile vs Radau)
-  control_period: 0.02  # [s]  commands sampled at 50 Hz
-  output_period: 0.1    # [s]  CSV rows at 10 Hz
+  step: 1.0             # [s] largest step; the error control shortens it where needed
+  control_period: 0.02  # [s] commands sampled at 50 Hz
+  output_period: 0.1    # [s] CSV rows at 10 Hz (interpolated between steps)
+  tolerance: 3.0e-4     # local error per step; 0.09 mm over the 60 s forward profile
