@@ -12,6 +12,8 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import IO
 
+from urblc.errors import UrblcError
+
 
 def _umask() -> int:
     mask = os.umask(0)
@@ -21,15 +23,24 @@ def _umask() -> int:
 
 @contextmanager
 def atomic_write(path: Path | str, mode: str = "w") -> Iterator[IO]:
-    """Open a temp file beside ``path``; on success it replaces ``path``."""
+    """Open a temp file beside ``path``; on success it replaces ``path``.
+
+    An ``OSError`` (no such folder, disk full, no permission) becomes a ``UrblcError``.
+    """
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    except OSError as err:
+        raise UrblcError(f"{path}: cannot write ({err.strerror or err})") from None
     try:
         os.chmod(tmp, 0o666 & ~_umask())
         kwargs = {"encoding": "utf-8", "newline": "\n"} if "b" not in mode else {}
         with os.fdopen(fd, mode, **kwargs) as out:
             yield out
         os.replace(tmp, path)
+    except OSError as err:
+        Path(tmp).unlink(missing_ok=True)
+        raise UrblcError(f"{path}: cannot write ({err.strerror or err})") from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise

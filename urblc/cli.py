@@ -168,3 +168,7 @@ def profiles(vehicle: Path | None) -> None:
     for path in paths:
         prof = load_profile(path)
         click.echo(f"{prof.name:<14} {prof.duration:7.1f} s  {prof.spec.description}")
+
+
+if __name__ == "__main__":
+    main()

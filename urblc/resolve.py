@@ -18,7 +18,7 @@ def load_any_vehicle(spec: str | Path | None) -> CompiledVehicle:
         path = path / "vehicle.yaml"
     if not path.exists():
         raise UrblcError(f"{path}: vehicle file not found")
-    if zipfile.is_zipfile(path):
+    if path.suffix == ".urblc" or zipfile.is_zipfile(path):
         from urblc.compile.artifact import load
 
         return load(path)

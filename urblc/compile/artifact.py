@@ -81,9 +81,11 @@ def load(path: Path) -> CompiledVehicle:
         raise ArtifactError(f"{path}: build artifact not found") from None
     except (OSError, ValueError, zipfile.BadZipFile, EOFError) as err:
         raise ArtifactError(f"{path}: not a urblc build artifact ({err})") from None
+    if "header" not in arrays:
+        raise ArtifactError(f"{path}: not a urblc build artifact (no urblc header)")
     try:
         header = json.loads(str(arrays["header"]))
-        if header.get("format") != FORMAT:
+        if not isinstance(header, dict) or header.get("format") != FORMAT:
             raise ArtifactError(f"{path}: not a urblc build artifact")
         if header.get("version") != VERSION:
             raise ArtifactError(
@@ -101,6 +103,13 @@ def load(path: Path) -> CompiledVehicle:
         thrusters = ThrusterParams(
             **{name: arrays[f"thruster_{name}"] for name in ThrusterParams.FIELDS}
         )
+        n = len(header["thruster_names"])
+        for name in ThrusterParams.FIELDS:
+            if getattr(thrusters, name).shape != (n,):
+                raise ValueError(f"thruster_{name} has shape {getattr(thrusters, name).shape}")
+        for name in ("thruster_axes", "thruster_positions"):
+            if arrays[name].shape != (n, 3):
+                raise ValueError(f"{name} has shape {arrays[name].shape}")
         return CompiledVehicle(
             name=header["name"],
             description=header["description"],
@@ -129,5 +138,12 @@ def load(path: Path) -> CompiledVehicle:
         )
     except ArtifactError:
         raise
-    except (KeyError, ValueError, TypeError, RuntimeError, json.JSONDecodeError) as err:
+    except (
+        KeyError,
+        ValueError,
+        TypeError,
+        AttributeError,
+        RuntimeError,
+        json.JSONDecodeError,
+    ) as err:
         raise ArtifactError(f"{path}: corrupted urblc build artifact ({err})") from None

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from urblc.errors import SpecError
+from urblc.schema.yamlio import read_text
 
 
 @dataclass(frozen=True)
@@ -35,14 +36,26 @@ class UrdfInfo:
 
 def read_urdf(path: Path) -> UrdfInfo:
     """Parse and check a URDF; raise ``SpecError`` naming the file on any problem."""
-    import yourdfpy  # lazy: pulls trimesh (~0.7 s)
+    import logging
 
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise SpecError(path, None, "URDF file not found") from None
-    except (OSError, UnicodeDecodeError) as err:
-        raise SpecError(path, None, f"cannot read URDF ({err})") from None
+    import yourdfpy  # lazy: pulls trimesh (~0.7 s)
+    from lxml import etree  # yourdfpy's own XML parser
+
+    if not path.exists():
+        raise SpecError(path, None, "URDF file not found")
+    text = read_text(path)
+    try:  # XML errors first, with their line (yourdfpy would hide them)
+        root = etree.fromstring(text.encode("utf-8"))
+    except etree.XMLSyntaxError as err:
+        line = err.lineno if err.lineno else None
+        raise SpecError(path, None, f"not a valid URDF (XML: {err.msg})", line) from None
+    if root.tag != "robot":
+        raise SpecError(
+            path, None, f"not a valid URDF (root element <{root.tag}>, expected <robot>)", 1
+        )
+    log = logging.getLogger("yourdfpy")
+    level = log.level
+    log.setLevel(logging.CRITICAL)  # it logs parse problems itself; we report them once
     try:
         urdf = yourdfpy.URDF.load(
             str(path),
@@ -51,9 +64,11 @@ def read_urdf(path: Path) -> UrdfInfo:
             load_meshes=False,
             load_collision_meshes=False,
         )
-    except Exception as err:  # yourdfpy/lxml raise many kinds; all mean "not a URDF"
+    except Exception as err:  # yourdfpy raises many kinds; all mean "not a URDF"
         detail = str(err).splitlines()[0] if str(err) else type(err).__name__
         raise SpecError(path, None, f"not a valid URDF ({detail})") from None
+    finally:
+        log.setLevel(level)
     robot = urdf.robot
     if not robot.links:
         raise SpecError(path, None, "URDF has no links")

@@ -168,16 +168,17 @@ class Stepper:
         self, q: np.ndarray, y: np.ndarray, u: np.ndarray, h: float | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
         """Advance (q, y) by h (default: the stepper's) with commands u held."""
-        q_next, y_next, _ = self.step_with_error(q, y, u, self.h if h is None else h, False)
+        q_next, y_next, _, _ = self.step_with_error(q, y, u, self.h if h is None else h, False)
         return q_next, y_next
 
     def step_with_error(
         self, q: np.ndarray, y: np.ndarray, u: np.ndarray, h: float, estimate: bool = True
-    ) -> tuple[np.ndarray, np.ndarray, float]:
-        """One step and its error estimate against the embedded first-order solution.
+    ) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
+        """One step, its error estimate, and the tangent the configuration moved along.
 
         The estimate is y_{n+1} − (y_n + h k1) = h (k1 + k2) / 2, scaled component-wise
-        by tol·(1 + |y|) (see ``__init__``), max norm: ≤ 1 accepts.
+        by tol·(1 + |y|) (see ``__init__``), max norm: ≤ 1 accepts. q_{n+1} is
+        ``integrate(q_n, tangent)``; ``integrate(q_n, θ·tangent)`` is the path between.
         """
         nv, ns = self.nv, self.ns
         integrate = self.system.pin.integrate
@@ -208,12 +209,14 @@ class Stepper:
         f1 = self.rhs(q1, y1, target)[0]
         f1 -= 2.0 * k1
         k2 = solve(f1)
-        q_next = integrate(model, q, (0.5 * h) * (y[:nv] + y1[:nv]))
+        tangent = (0.5 * h) * (y[:nv] + y1[:nv])
+        q_next = integrate(model, q, tangent)
         y_next = y + h * (1.5 * k1 + 0.5 * k2)
         if not estimate:
-            return q_next, y_next, 0.0
+            return q_next, y_next, 0.0, tangent
         half = 0.5 * h
         e_q = np.abs(half * (y1[:6] - y[:6])) / (self.atol_q + self.atol_q * np.abs(y[:6]))
         e_nu = np.abs(half * (k1[:6] + k2[:6])) / (self.atol_nu + self.atol_nu * np.abs(y[:6]))
         e_v = np.abs(half * (k1[ns:] + k2[ns:])) / (self.atol_v + self.atol_v * np.abs(y[ns:]))
-        return q_next, y_next, max(e_q.max(), e_nu.max(), e_v.max() if len(e_v) else 0.0)
+        err = max(e_q.max(), e_nu.max(), e_v.max() if len(e_v) else 0.0)
+        return q_next, y_next, err, tangent

@@ -39,8 +39,13 @@ def reference_run(
     duration: float,
     rtol: float = 1e-10,
     atol: float = 1e-11,
+    held_until: Callable[[int, float], int] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Integrate to ``duration``; return (q, y) at every control period boundary."""
+    """Integrate to ``duration``; return (q, y) at every control period boundary.
+
+    Commands are sampled at each control period and held; with ``held_until`` (a source's
+    method, see ``CommandSource``) periods with the same command are integrated in one go.
+    """
     from scipy.integrate import solve_ivp
 
     n = system.n
@@ -68,14 +73,25 @@ def reference_run(
     Y = np.concatenate((q0[:7], q0[7:], y0))
     steps = round(duration / control_period)
     qs, ys = [q0.copy()], [y0.copy()]
-    for k in range(steps):
-        t0 = k * control_period
+    k = 0
+    while k < steps:
+        end = min(steps, held_until(k, control_period)) if held_until else k + 1
+        end = max(end, k + 1)
+        t0, t1 = k * control_period, end * control_period
         sol = solve_ivp(
-            f(command(t0)), (t0, t0 + control_period), Y, method="Radau", rtol=rtol, atol=atol
+            f(command(t0)),
+            (t0, t1),
+            Y,
+            method="Radau",
+            rtol=rtol,
+            atol=atol,
+            t_eval=np.arange(k + 1, end + 1) * control_period,
         )
         if not sol.success:
             raise RuntimeError(f"reference solver failed at t = {t0}: {sol.message}")
+        for column in sol.y.T:
+            qs.append(_configuration(system, column))
+            ys.append(column[7 + n :].copy())
         Y = sol.y[:, -1]
-        qs.append(_configuration(system, Y))
-        ys.append(Y[7 + n :].copy())
+        k = end
     return np.array(qs), np.array(ys)

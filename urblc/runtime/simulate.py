@@ -84,9 +84,9 @@ def _ratio(big: float, small: float) -> int | None:
 class _Integrator:
     """Advances a state over intervals with a held command: fixed or adaptive steps.
 
-    Rows due inside a step are interpolated (dense output): configuration along the
-    constant-twist geodesic between the step's ends (``pin.interpolate``, exact for a
-    steady screw motion), the rest linearly. The step controller bounds the
+    Rows due inside a step are interpolated (dense output): the configuration along the
+    step's own path, ``integrate(q_n, θ·tangent)`` (a constant twist: exact for a steady
+    screw motion, and unambiguous however far the step turns), the rest linearly. The step controller bounds the
     interpolation error with the step's own (its estimate is the first-order
     solution's error, of the same order as the linear interpolant's).
     """
@@ -98,21 +98,25 @@ class _Integrator:
         self.stepper = Stepper(system, timing.step, timing.tolerance or 1.0)
         self.h_max = timing.step
         self.adaptive = timing.tolerance > 0
-        self.h = min(timing.step, 1e-3) if self.adaptive else timing.step
+        # adaptive: start small, at a power-of-two fraction of the largest step, so that
+        # doubling reaches it exactly
+        self.h = timing.step / 2 ** max(0, math.ceil(math.log2(timing.step / 1e-3)))
+        if not self.adaptive:
+            self.h = timing.step
         self.steps = 0
         self.rejected = 0
 
     def advance(self, q, y, u, t0: float, t1: float, outputs: list[float], emit):
         """Integrate from t0 to t1 with u held; call ``emit(t, q, y)`` at each output time."""
         step = self.stepper.step_with_error
-        interpolate = self.system.pin.interpolate
+        integrate = self.system.pin.integrate
         model = self.system.model
         t = t0
         pending = list(outputs)
         while t1 - t > 1e-12 * max(1.0, t1):
             last = t1 - t <= self.h * (1 + 1e-9)
             h = t1 - t if last else self.h
-            q1, y1, err = step(q, y, u, h, self.adaptive)
+            q1, y1, err, tangent = step(q, y, u, h, self.adaptive)
             if self.adaptive and not err <= 1.0:  # also catches NaN
                 self.rejected += 1
                 self.h = min(self.h, h) / 2
@@ -129,7 +133,7 @@ class _Integrator:
                     emit(tau, q1, y1)
                 else:
                     theta = (tau - t) / h
-                    emit(tau, interpolate(model, q, q1, theta), y + theta * (y1 - y))
+                    emit(tau, integrate(model, q, theta * tangent), y + theta * (y1 - y))
             q, y, t = q1, y1, t_next
             self.steps += 1
             if self.adaptive and err < 0.2 and not last and self.h * 2 <= self.h_max * (1 + 1e-9):

@@ -17,10 +17,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import numpy as np
-from pydantic import Field, model_validator
+from pydantic import BeforeValidator, Field, model_validator
 
 from urblc.errors import SpecError
 from urblc.schema.vehicle import Frozen
@@ -28,8 +28,37 @@ from urblc.schema.yamlio import LineMap, load_yaml, validate
 
 AXES = ("surge", "sway", "heave", "roll", "pitch", "yaw")
 
-Unit = Annotated[float, Field(ge=-1.0, le=1.0, allow_inf_nan=False)]
-Value = Unit | tuple[Unit, Unit]
+
+
+def _unit(value: Any, what: str = "") -> float:
+    if isinstance(value, bool):
+        raise ValueError(f"expected a number in [-1, 1]{what}, not a boolean")
+    if isinstance(value, str):
+        try:
+            value = float(value)
+        except ValueError:
+            raise ValueError(
+                "Input should be a valid number, unable to parse string as a number"
+            ) from None
+    if not isinstance(value, int | float) or value != value:
+        raise ValueError(f"Input should be a valid number{what}")
+    if value > 1:
+        raise ValueError(f"Input should be less than or equal to 1{what}")
+    if value < -1:
+        raise ValueError(f"Input should be greater than or equal to -1{what}")
+    return float(value)
+
+
+def _command(value: Any) -> Any:
+    """A command value: a number in [−1, 1], or a ramp [from, to] of two such numbers."""
+    if isinstance(value, list | tuple):
+        if len(value) != 2:
+            raise ValueError(f"a ramp is [from, to]: 2 numbers, not {len(value)}")
+        return (_unit(value[0], " (ramp start)"), _unit(value[1], " (ramp end)"))
+    return _unit(value)
+
+
+Value = Annotated[float | tuple[float, float], BeforeValidator(_command)]
 
 
 class Demand(Frozen):

@@ -12,12 +12,29 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, field_validator, model_validator
 
 from urblc.errors import SpecError
 from urblc.schema.yamlio import KeyPath, LineMap, load_yaml, validate
 
-Vec3 = tuple[float, float, float]
+
+
+def _three_numbers(value: Any) -> Any:
+    if not isinstance(value, list | tuple) or len(value) != 3:
+        raise ValueError("expected 3 numbers [x, y, z]")
+    for item in value:
+        if isinstance(item, bool) or not isinstance(item, int | float):
+            raise ValueError("expected 3 numbers [x, y, z]")
+    return value
+
+
+def _plus_minus_one(value: Any) -> Any:
+    if isinstance(value, bool) or value not in (1, -1):
+        raise ValueError("Input should be 1 or -1")
+    return value
+
+
+Vec3 = Annotated[tuple[float, float, float], BeforeValidator(_three_numbers)]
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 
@@ -56,8 +73,10 @@ class LinkHydro(Frozen):
 
     @model_validator(mode="after")
     def _one_of_density_volume(self) -> LinkHydro:
-        if (self.density is None) == (self.volume is None):
-            raise ValueError("give exactly one of 'density' [kg/m³] or 'volume' [m³]")
+        if self.density is not None and self.volume is not None:
+            raise ValueError("both 'density' and 'volume' are given; give exactly one")
+        if self.density is None and self.volume is None:
+            raise ValueError("neither 'density' [kg/m³] nor 'volume' [m³] is given; give one")
         return self
 
 
@@ -106,7 +125,7 @@ class Thruster(Frozen):
     axis: Vec3 = Field(
         description="thrust direction for a positive command, in the link frame [1] (normalised)"
     )
-    direction: Literal[1, -1] = Field(
+    direction: Annotated[Literal[1, -1], BeforeValidator(_plus_minus_one)] = Field(
         description="b_dir: +1 if the rotor spins about +axis for positive thrust, −1 if reversed"
     )
     motor: Motor

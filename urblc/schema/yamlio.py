@@ -56,8 +56,18 @@ class _LineLoader(yaml.SafeLoader):
     """SafeLoader that records node lines; rejects duplicate keys."""
 
 
+_COLLECTION_TAGS = {"tag:yaml.org,2002:map", "tag:yaml.org,2002:seq"}
+
+
 def _construct_tree(loader: _LineLoader, node: yaml.Node, loc: KeyPath, lines: dict) -> Any:
     lines.setdefault(loc, node.start_mark.line + 1)
+    if isinstance(node, yaml.MappingNode | yaml.SequenceNode) and node.tag not in _COLLECTION_TAGS:
+        raise SpecError(
+            loader.name,
+            None,
+            f"invalid YAML: could not determine a constructor for the tag '{node.tag}'",
+            node.start_mark.line + 1,
+        )
     if isinstance(node, yaml.MappingNode):
         loader.flatten_mapping(node)
         out: dict[str, Any] = {}
@@ -88,28 +98,65 @@ def _construct_tree(loader: _LineLoader, node: yaml.Node, loc: KeyPath, lines: d
 def load_yaml(path: Path) -> tuple[Any, LineMap]:
     """Load one YAML document safely; errors become one-line ``SpecError``s."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise SpecError(path, None, "file not found") from None
-    except (OSError, UnicodeDecodeError) as err:
-        raise SpecError(path, None, f"cannot read file ({err})") from None
+    text = read_text(path)
     lines: dict[KeyPath, int] = {}
     loader = _LineLoader(text)
     loader.name = str(path)
     try:
         node = loader.get_single_node()
-        data = {} if node is None else _construct_tree(loader, node, (), lines)
+        if node is None:
+            raise SpecError(path, None, "the file is empty (no YAML content)")
+        data = _construct_tree(loader, node, (), lines)
     except yaml.MarkedYAMLError as err:
         mark = err.problem_mark or err.context_mark
+        if err.context_mark is not None and "end of stream" in (err.problem or ""):
+            mark = err.context_mark  # e.g. an unclosed quote: point where it opens
         line = mark.line + 1 if mark is not None else None
         problem = err.problem or "invalid YAML"
+        if err.context:
+            problem = f"{err.context}, {problem}"
         raise SpecError(path, None, f"invalid YAML: {problem}", line) from None
     except yaml.YAMLError as err:
         raise SpecError(path, None, f"invalid YAML: {err}") from None
     finally:
         loader.dispose()
     return data, LineMap(path, lines)
+
+
+def read_text(path: Path) -> str:
+    """A UTF-8 text file; a bad byte is reported with its line and offset."""
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise SpecError(path, None, "file not found") from None
+    except OSError as err:
+        raise SpecError(path, None, f"cannot read file ({err.strerror or err})") from None
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        line = raw[: err.start].count(b"\n") + 1
+        raise SpecError(
+            path,
+            None,
+            f"not UTF-8 text: byte 0x{raw[err.start]:02x} at offset {err.start} cannot be decoded",
+            line,
+        ) from None
+
+
+def clean_loc(data: Any, loc: Sequence[str | int]) -> KeyPath:
+    """Drop pydantic's internal parts (union branch names) from an error location."""
+    out: list[str | int] = []
+    cur = data
+    for i, part in enumerate(loc):
+        if isinstance(cur, dict) and part in cur:
+            cur = cur[part]
+            out.append(part)
+        elif isinstance(cur, list) and isinstance(part, int) and 0 <= part < len(cur):
+            cur = cur[part]
+            out.append(part)
+        elif isinstance(cur, dict) and isinstance(part, str) and i == len(loc) - 1:
+            out.append(part)  # a missing or unknown key
+    return tuple(out)
 
 
 def _describe(value: Any) -> str:
@@ -123,7 +170,7 @@ def validate(model: type[BaseModel], data: Any, lines: LineMap, loc: KeyPath = (
         return model.model_validate(data)
     except ValidationError as err:
         first = err.errors(include_url=False)[0]
-        eloc = (*loc, *first["loc"])
+        eloc = (*loc, *clean_loc(data, first["loc"]))
         kind = first["type"]
         if kind == "extra_forbidden":
             parent = model
@@ -139,7 +186,9 @@ def validate(model: type[BaseModel], data: Any, lines: LineMap, loc: KeyPath = (
             detail = first["msg"]
             if detail.startswith("Value error, "):
                 detail = detail[len("Value error, ") :]
-            msg = f"{detail} (got {_describe(first.get('input'))})"
+            given = first.get("input")
+            # a check across an entry's fields says what is wrong; no need to echo the entry
+            msg = detail if isinstance(given, dict) else f"{detail} (got {_describe(given)})"
         raise lines.error(eloc, msg) from None
 
 

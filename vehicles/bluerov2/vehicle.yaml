@@ -28,10 +28,11 @@
 #                              secant at 1.5 m/s of Wu (2018)'s surge damping, X_u + X_u|u|·1.5 m/s
 #                              = 4.03 + 27.3 N·s/m. URBL's own ν/A values describe its
 #                              schematic 1 m frame and give ~2.5 N·s/m.
-#   rotational drag k ........ 0.001 N·m·s/rad per part: the rotational damping of the frame
-#                              comes mostly from the translational drag of parts away from the
-#                              centre (≈ 0.5 N·m·s/rad). URBL uses k = 10000 on the top plates
-#                              and enclosures, which freezes rotation (a 20 µs time constant).
+#   rotational drag k ........ 0.1 N·m·s/rad per part (28 parts), so that with the lever arms of
+#                              the translational drag (≈ 0.4 N·m·s/rad) the yaw damping is
+#                              ≈ 3.2 N·m·s/rad, the secant at 2 rad/s of Wu (2018)'s
+#                              N_r + N_r|r|·2 rad/s = 0.07 + 3.1. URBL uses k = 10000 on the top
+#                              plates and enclosures, which freezes rotation (20 µs).
 #   thruster axes ............ paper Fig. 9 numbering; horizontal axes as in its Fig. 12 (diagonal
 #                              pairs 1/4 and 2/3 parallel: the X of the vectored frame), motor
 #                              direction −1 on 2, 4 and 5 as in URBL, so that the propellers'
@@ -48,7 +49,7 @@ water:
 defaults:
   link:
     drag_coefficient: 115.0  # ν [N·s/m³]
-    rotational_drag: 0.001   # k [N·m·s/rad]
+    rotational_drag: 0.1     # k [N·m·s/rad]
   thruster:
     direction: 1
     motor: {resistance: 0.2008, inductance: 1.0e-4, constant: 0.0308}

@@ -1,4 +1,4 @@
-description: yaw to the left (counter-clockwise seen from above) at 0.3 demand for 30 s
+description: yaw to the left (counter-clockwise seen from above) at 0.2 demand for 30 s
 segments:
   - duration: 30.0
-    demand: {yaw: 0.3}
+    demand: {yaw: 0.2}

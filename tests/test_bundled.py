@@ -1,0 +1,73 @@
+"""Every bundled vehicle compiles, and flies every one of its profiles the commanded way."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from urblc.bundled import bundled_vehicles, vehicle_path
+from urblc.compile.summary import warnings
+from urblc.compile.vehicle import compile_path
+from urblc.resolve import find_profile, profile_names
+from urblc.runtime.commands import ProfileSource
+from urblc.runtime.recorder import quat_to_rpy
+from urblc.runtime.simulate import Timing, simulate
+
+VEHICLES = bundled_vehicles()
+
+
+def test_the_blueROV2_is_bundled_with_its_profiles():
+    assert "bluerov2" in VEHICLES
+    names = {p.stem for p in profile_names(compile_path(vehicle_path("bluerov2")))}
+    assert {"forward", "backward", "lateral", "heave_up", "heave_down", "yaw", "composite"} <= names
+
+
+@pytest.fixture(scope="module", params=VEHICLES)
+def vehicle(request):
+    return compile_path(vehicle_path(request.param))
+
+
+def test_bundled_vehicle_is_slightly_buoyant_and_stable(vehicle):
+    weight = vehicle.mass * vehicle.gravity
+    assert 0 < vehicle.net_buoyancy < 0.05 * weight
+    assert vehicle.cb[2] > vehicle.cg[2]
+    assert vehicle.allocation.rank == 6
+    assert warnings(vehicle) == []
+
+
+# What each bundled profile must do, as a check on the final state (drift is ~0.06 m/s up).
+# Open loop, nothing holds the heading: sway drifts in yaw (front and rear thrusters lose
+# thrust unequally as the vehicle moves, and its drag centre is not at its CG), so the
+# lateral profile is checked over its first 5 s.
+CHECK_AT = {"lateral": 5.0}
+EXPECT = {
+    "forward": lambda d, yaw: d[0] > 20 and abs(d[1]) < 0.01 and abs(yaw) < 0.01,
+    "backward": lambda d, yaw: d[0] < -10 and abs(d[1]) < 0.01 and abs(yaw) < 0.01,
+    "lateral": lambda d, yaw: d[1] > 2 and abs(d[0]) < 0.5 * d[1] and abs(yaw) < 0.5,
+    # heaving tilts the vehicle slightly (its drag centre is not under the CG), so a little
+    # of the vertical thrust goes sideways
+    "heave_up": lambda d, yaw: d[2] > 5 and np.hypot(d[0], d[1]) < 0.05 * d[2],
+    "heave_down": lambda d, yaw: d[2] < -5 and np.hypot(d[0], d[1]) < -0.05 * d[2],
+    "heave": lambda d, yaw: abs(d[2]) < 3 and np.hypot(d[0], d[1]) < 1.0,
+    "yaw": lambda d, yaw: yaw > 2 * np.pi and np.hypot(d[0], d[1]) < 0.5,
+    "composite": lambda d, yaw: d[2] < -1 and yaw > 1,
+    "forward_direct": lambda d, yaw: d[0] > 5,
+}
+
+
+def test_every_profile_flies(vehicle):
+    paths = profile_names(vehicle)
+    assert paths
+    timing = Timing.for_vehicle(vehicle)
+    for path in paths:
+        profile = find_profile(vehicle, str(path))
+        source = ProfileSource(profile, vehicle, timing.control_period, profile.duration)
+        traj = simulate(vehicle, source, profile.duration, timing)
+        assert np.all(np.isfinite(traj.y)), path.name
+        assert traj.time[-1] == pytest.approx(profile.duration)
+        i = np.searchsorted(traj.time, CHECK_AT.get(profile.name, traj.time[-1]))
+        yaw = np.unwrap(quat_to_rpy(traj.q[:, 3:7])[:, 2])[i]
+        moved = traj.q[i, :3] - traj.q[0, :3]
+        check = EXPECT.get(profile.name)
+        if check is not None:
+            assert check(moved, yaw), (profile.name, moved, yaw)
