@@ -21,6 +21,7 @@ origin; the inertia written is the tensor expressed in the LINK frame.
 Usage: python3 tools/make_bluerov2_urdf.py [output_path]
 Pure stdlib + numpy; the output is deterministic (byte-identical reruns).
 """
+
 import math
 import sys
 from pathlib import Path
@@ -61,7 +62,14 @@ def rpy_z_to(axis):
 
 def rot(rpy):
     r, p, y = rpy
-    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    cr, sr, cp, sp, cy, sy = (
+        math.cos(r),
+        math.sin(r),
+        math.cos(p),
+        math.sin(p),
+        math.cos(y),
+        math.sin(y),
+    )
     rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
     ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
     rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
@@ -69,50 +77,125 @@ def rot(rpy):
 
 
 def parts():
-    """Yield (name, material, mass, rho, shape, xyz, rpy); shape = ('box', sx, sy, sz) | ('cylinder', r, L)."""
+    """Yield (name, material, mass, rho, shape, xyz, rpy).
+
+    shape = ('box', sx, sy, sz) | ('cylinder', r, L).
+    """
     # Bottom plate (HDPE), 0.40 x 0.22 x t, bottom face at z = -0.127.
     t_bot = box_thickness(0.25, RHO_HDPE, 0.40, 0.22)
-    yield "bottom_plate", "hdpe", 0.25, RHO_HDPE, ("box", 0.40, 0.22, t_bot), (0.0, 0.0, -0.127 + t_bot / 2), None
+    yield (
+        "bottom_plate",
+        "hdpe",
+        0.25,
+        RHO_HDPE,
+        ("box", 0.40, 0.22, t_bot),
+        (0.0, 0.0, -0.127 + t_bot / 2),
+        None,
+    )
     # Side plates (HDPE), 0.457 x t x 0.24, outer face at |y| = 0.169.
     t_side = box_thickness(0.5, RHO_HDPE, 0.457, 0.24)
     for side, s in (("left", 1), ("right", -1)):
-        yield (f"side_plate_{side}", "hdpe", 0.5, RHO_HDPE, ("box", 0.457, t_side, 0.24),
-               (0.0, s * (0.169 - t_side / 2), 0.0), None)
+        yield (
+            f"side_plate_{side}",
+            "hdpe",
+            0.5,
+            RHO_HDPE,
+            ("box", 0.457, t_side, 0.24),
+            (0.0, s * (0.169 - t_side / 2), 0.0),
+            None,
+        )
     # Top plates (HDPE) 0.14 x 0.09 x t, top face at z = 0.127; foam fairing block under each.
     t_top = box_thickness(0.1, RHO_HDPE, 0.14, 0.09)
     h_fair = box_thickness(0.148, 288.0, 0.14, 0.09)
-    corners = [(fb, lr, sx * 0.12, sy * 0.10)
-               for fb, sx in (("front", 1), ("rear", -1)) for lr, sy in (("left", 1), ("right", -1))]
+    corners = [
+        (fb, lr, sx * 0.12, sy * 0.10)
+        for fb, sx in (("front", 1), ("rear", -1))
+        for lr, sy in (("left", 1), ("right", -1))
+    ]
     for fb, lr, x, y in corners:
-        yield (f"top_plate_{fb}_{lr}", "hdpe", 0.1, RHO_HDPE, ("box", 0.14, 0.09, t_top),
-               (x, y, 0.127 - t_top / 2), None)
+        yield (
+            f"top_plate_{fb}_{lr}",
+            "hdpe",
+            0.1,
+            RHO_HDPE,
+            ("box", 0.14, 0.09, t_top),
+            (x, y, 0.127 - t_top / 2),
+            None,
+        )
     for fb, lr, x, y in corners:
-        yield (f"fairing_{fb}_{lr}", "foam", 0.148, 288.0, ("box", 0.14, 0.09, h_fair),
-               (x, y, 0.127 - t_top - h_fair / 2), None)
+        yield (
+            f"fairing_{fb}_{lr}",
+            "foam",
+            0.148,
+            288.0,
+            ("box", 0.14, 0.09, h_fair),
+            (x, y, 0.127 - t_top - h_fair / 2),
+            None,
+        )
     # Enclosures: solid cylinders along x.
     along_x = rpy_z_to((1.0, 0.0, 0.0))
-    yield ("electronics_enclosure", "tube", 3.2573, 925.0, ("cylinder", 0.0572, cyl_length(3.2573, 925.0, 0.0572)),
-           (0.0, 0.0, 0.045), along_x)
-    yield ("battery_enclosure", "battery", 1.654, 830.0, ("cylinder", 0.0445, cyl_length(1.654, 830.0, 0.0445)),
-           (-0.02, 0.0, -0.06), along_x)
+    yield (
+        "electronics_enclosure",
+        "tube",
+        3.2573,
+        925.0,
+        ("cylinder", 0.0572, cyl_length(3.2573, 925.0, 0.0572)),
+        (0.0, 0.0, 0.045),
+        along_x,
+    )
+    yield (
+        "battery_enclosure",
+        "battery",
+        1.654,
+        830.0,
+        ("cylinder", 0.0445, cyl_length(1.654, 830.0, 0.0445)),
+        (-0.02, 0.0, -0.06),
+        along_x,
+    )
     # Lead ballast 0.05 x 0.03 x t resting on the bottom plate.
     t_lead = box_thickness(0.2, RHO_LEAD, 0.05, 0.03)
     for i, x in enumerate((-0.10, -0.05, 0.0, 0.05, 0.10), 1):
-        yield (f"ballast_{i}", "lead", 0.2, RHO_LEAD, ("box", 0.05, 0.03, t_lead),
-               (x, 0.0, -0.127 + t_bot + t_lead / 2), None)
+        yield (
+            f"ballast_{i}",
+            "lead",
+            0.2,
+            RHO_LEAD,
+            ("box", 0.05, 0.03, t_lead),
+            (x, 0.0, -0.127 + t_bot + t_lead / 2),
+            None,
+        )
     # Lumen lights: cylinders along x.
     for i, (y, z) in enumerate(((0.07, 0.06), (-0.07, 0.06), (0.07, -0.06), (-0.07, -0.06)), 1):
-        yield (f"lumen_{i}", "lumen", 0.05, 1000.0, ("cylinder", 0.02, cyl_length(0.05, 1000.0, 0.02)),
-               (0.205, y, z), along_x)
+        yield (
+            f"lumen_{i}",
+            "lumen",
+            0.05,
+            1000.0,
+            ("cylinder", 0.02, cyl_length(0.05, 1000.0, 0.02)),
+            (0.205, y, z),
+            along_x,
+        )
     # T200 thruster housings: cylinder axis along the thrust axis.
     # Horizontal axes as in the paper's Figure 12 (the X of the vectored frame: diagonal
     # thrusters 1/4 and 2/3 parallel), positions from the Gazebo models.
-    thrusters = [((0.14, -0.092, 0.0), (S2, S2, 0.0)), ((0.14, 0.092, 0.0), (S2, -S2, 0.0)),
-                 ((-0.15, -0.092, 0.0), (S2, -S2, 0.0)), ((-0.15, 0.092, 0.0), (S2, S2, 0.0)),
-                 ((0.0, -0.109, 0.077), (0.0, 0.0, 1.0)), ((0.0, 0.109, 0.077), (0.0, 0.0, 1.0))]
+    thrusters = [
+        ((0.14, -0.092, 0.0), (S2, S2, 0.0)),
+        ((0.14, 0.092, 0.0), (S2, -S2, 0.0)),
+        ((-0.15, -0.092, 0.0), (S2, -S2, 0.0)),
+        ((-0.15, 0.092, 0.0), (S2, S2, 0.0)),
+        ((0.0, -0.109, 0.077), (0.0, 0.0, 1.0)),
+        ((0.0, 0.109, 0.077), (0.0, 0.0, 1.0)),
+    ]
     for i, (xyz, axis) in enumerate(thrusters, 1):
-        yield (f"thruster_{i}", "thruster", 0.3603, 1880.0, ("cylinder", 0.045, cyl_length(0.3603, 1880.0, 0.045)),
-               xyz, rpy_z_to(axis) if axis != (0.0, 0.0, 1.0) else None)
+        yield (
+            f"thruster_{i}",
+            "thruster",
+            0.3603,
+            1880.0,
+            ("cylinder", 0.045, cyl_length(0.3603, 1880.0, 0.045)),
+            xyz,
+            rpy_z_to(axis) if axis != (0.0, 0.0, 1.0) else None,
+        )
 
 
 def shape_inertia(mass, shape):
@@ -140,14 +223,18 @@ def link_xml(name, material, mass, shape, xyz, rpy):
     inertia = rot(rpy) @ shape_inertia(mass, shape) @ rot(rpy).T  # link-frame tensor
     inertia = (inertia + inertia.T) / 2
     origin = f'<origin xyz="0 0 0" rpy="{vec(rpy)}"/>'
-    geom = (f'<box size="{vec(shape[1:])}"/>' if shape[0] == "box"
-            else f'<cylinder radius="{f(shape[1])}" length="{f(shape[2])}"/>')
+    geom = (
+        f'<box size="{vec(shape[1:])}"/>'
+        if shape[0] == "box"
+        else f'<cylinder radius="{f(shape[1])}" length="{f(shape[2])}"/>'
+    )
     (ixx, ixy, ixz), (_, iyy, iyz), (_, _, izz) = inertia
     return f"""  <link name="{name}">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="{f(mass)}"/>
-      <inertia ixx="{f(ixx)}" ixy="{f(ixy)}" ixz="{f(ixz)}" iyy="{f(iyy)}" iyz="{f(iyz)}" izz="{f(izz)}"/>
+      <inertia ixx="{f(ixx)}" ixy="{f(ixy)}" ixz="{f(ixz)}" \
+iyy="{f(iyy)}" iyz="{f(iyz)}" izz="{f(izz)}"/>
     </inertial>
     <visual>
       {origin}
@@ -168,7 +255,9 @@ def link_xml(name, material, mass, shape, xyz, rpy):
 
 
 def build():
-    out = ['<?xml version="1.0"?>\n', """<!--
+    out = [
+        '<?xml version="1.0"?>\n',
+        """<!--
   GENERATED by tools/make_bluerov2_urdf.py - do not edit by hand.
   Sources:
     * masses and densities: "Developing a Framework for Modeling Underwater
@@ -179,8 +268,13 @@ def build():
   Inertias are about the link origin (part centroid) in the link frame.
   Frame: SI units, FLU body axes, origin at the frame centre.
 -->
-""", '<robot name="bluerov2">\n']
-    out += [f'  <material name="{n}"><color rgba="{vec(c)}"/></material>\n' for n, c in MATERIALS.items()]
+""",
+        '<robot name="bluerov2">\n',
+    ]
+    out += [
+        f'  <material name="{n}"><color rgba="{vec(c)}"/></material>\n'
+        for n, c in MATERIALS.items()
+    ]
     out.append('  <link name="base_link"/>\n')
     for name, material, mass, _rho, shape, xyz, rpy in parts():
         out.append(link_xml(name, material, mass, shape, xyz, rpy))

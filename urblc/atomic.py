@@ -34,8 +34,12 @@ def atomic_write(path: Path | str, mode: str = "w") -> Iterator[IO]:
         raise UrblcError(f"{path}: cannot write ({err.strerror or err})") from None
     try:
         os.chmod(tmp, 0o666 & ~_umask())
-        kwargs = {"encoding": "utf-8", "newline": "\n"} if "b" not in mode else {}
-        with os.fdopen(fd, mode, **kwargs) as out:
+        stream = (
+            os.fdopen(fd, mode)
+            if "b" in mode
+            else os.fdopen(fd, mode, encoding="utf-8", newline="\n")
+        )
+        with stream as out:
             yield out
         os.replace(tmp, path)
     except OSError as err:

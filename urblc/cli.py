@@ -23,7 +23,7 @@ VEHICLE_HELP = (
 
 
 class _Group(click.Group):
-    def invoke(self, ctx: click.Context):  # type: ignore[override]
+    def invoke(self, ctx: click.Context):
         try:
             return super().invoke(ctx)
         except UrblcError as err:

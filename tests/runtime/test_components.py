@@ -40,7 +40,10 @@ def test_frame_parts_rise_as_their_net_buoyancy_predicts(tmp_path, links):
     vehicle = bluerov2_subset(
         tmp_path,
         links,
-        {name: {"density": 970.0, "drag_area": PLATES[name], "drag_coefficient": NU} for name in links},
+        {
+            name: {"density": 970.0, "drag_area": PLATES[name], "drag_coefficient": NU}
+            for name in links
+        },
     )
     mass = sum(_mass(name) for name in links)
     lift = (RHO / 970.0 - 1.0) * mass * G  # HDPE: 3 % lighter than water
@@ -76,8 +79,12 @@ def _rod_with_thruster(tmp_path, axis: str, thruster: dict, rod_drag: float, rod
     )
     overlay = {
         "links": {
-            "rod": {"density": RHO, "drag_area": rod_drag / 100.0, "drag_coefficient": 100.0,
-                    "rotational_drag": rod_k},
+            "rod": {
+                "density": RHO,
+                "drag_area": rod_drag / 100.0,
+                "drag_coefficient": 100.0,
+                "rotational_drag": rod_k,
+            },
             "housing": {"density": RHO},
         },
         "thrusters": {"prop": {**thruster, "link": "housing", "axis": [float(c) for c in a]}},

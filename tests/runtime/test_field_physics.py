@@ -83,9 +83,7 @@ def test_metacentric_oscillation_period_and_energy(tmp_path, axis):
     """Drag off, neutrally buoyant, CB 20 mm above CG: a pendulum about the CG."""
     m, side, bg = 1.0, 0.1, 0.02
     inertia = box_inertia(m, side, 1.5 * side, 2 * side)
-    body = single_body(
-        tmp_path, m, inertia, {"density": RHO, "center_of_buoyancy": [0, 0, bg]}
-    )
+    body = single_body(tmp_path, m, inertia, {"density": RHO, "center_of_buoyancy": [0, 0, bg]})
     stiffness = m * G * bg  # ρ V g · BG, neutral so ρ V = m
     period = 2 * math.pi * math.sqrt(inertia[axis] / stiffness)
     theta0 = 0.05

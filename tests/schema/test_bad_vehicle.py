@@ -62,7 +62,6 @@ TOP_KEYS = (
     "defaults, description, initial, links, name, profiles, simulation, thrusters, urdf, water"
 )
 THRUSTER_KEYS = "axis, direction, link, motor, position, propeller, rotor, supply"
-ONE_OF = re.escape("give exactly one of 'density' [kg/m³] or 'volume' [m³]")
 
 
 def edit(old: str, new: str, text: str = GOOD) -> str:
@@ -134,13 +133,15 @@ def test_good_overlay_loads_and_compiles(folder: Path) -> None:
     assert compiled.thruster_names == ["t1", "t2"]
 
 
+LATIN1 = edit("a small overlay", "caf\xe9").encode("latin-1")  # 0xe9 on line 2
+
 LOAD_CASES = [
     # --- YAML syntax -------------------------------------------------------------------------
     pytest.param(
         Bad(
             edit("axis: [1, 0, 0]}", "axis: [1, 0, 0}"),
             None,
-            re.escape("invalid YAML: expected ',' or ']', but got '}'"),
+            re.escape("invalid YAML: while parsing a flow sequence, expected ',' or ']', but got '}'"),
             at="t1:",
         ),
         id="yaml-unclosed-bracket",
@@ -149,7 +150,10 @@ LOAD_CASES = [
         Bad(
             edit("  gravity: 9.81", "\tgravity: 9.81"),
             None,
-            re.escape("invalid YAML: found character '\\t' that cannot start any token"),
+            re.escape(
+                "invalid YAML: while scanning for the next token, "
+                "found character '\\t' that cannot start any token"
+            ),
             at="gravity",
         ),
         id="yaml-tab-indent",
@@ -158,7 +162,10 @@ LOAD_CASES = [
         Bad(
             edit("    direction: -1", "   direction: -1"),
             None,
-            re.escape("invalid YAML: expected <block end>, but found '<block mapping start>'"),
+            re.escape(
+                "invalid YAML: while parsing a block mapping, "
+                "expected <block end>, but found '<block mapping start>'"
+            ),
             at="direction: -1",
         ),
         id="yaml-bad-indent",
@@ -191,26 +198,87 @@ LOAD_CASES = [
             at="t1:",
         ),
         id="yaml-tag-on-mapping-refused",
-        marks=pytest.mark.xfail(
-            strict=True,
-            reason="a tag on a mapping or sequence node is silently dropped (the line-recording "
-            "loader builds collections itself): the file loads as if the tag were not there; "
-            "a safe loader should refuse it as it refuses the same tag on a scalar",
+    ),
+    pytest.param(
+        Bad(
+            edit("axis: [1, 0, 0]}", "axis: !!python/tuple [1, 0, 0]}"),
+            None,
+            re.escape("invalid YAML: could not determine a constructor for the tag ")
+            + "'tag:yaml.org,2002:python/tuple'",
+            at="t1:",
         ),
+        id="yaml-tag-on-sequence-refused",
+    ),
+    pytest.param(
+        Bad(
+            edit("  t1: {link", "  t1: !!set {link"),
+            None,
+            re.escape("invalid YAML: could not determine a constructor for the tag ")
+            + "'tag:yaml.org,2002:set'",
+            at="t1:",
+        ),
+        id="yaml-set-tag-refused",
     ),
     pytest.param(
         Bad(
             edit("name: testbot", 'name: "testbot'),
             None,
-            "invalid YAML: .*quoted scalar.*",
+            re.escape("invalid YAML: while scanning a quoted scalar, found unexpected end of stream"),
             at="name:",
         ),
         id="yaml-unterminated-quote",
+    ),
+    pytest.param(
+        Bad(
+            edit("    direction: -1", "    direction: -1\n    description: 'oops"),
+            None,
+            re.escape("invalid YAML: while scanning a quoted scalar, found unexpected end of stream"),
+            at="'oops",
+        ),
+        id="yaml-unterminated-quote-mid-file",
+    ),
+    pytest.param(
+        Bad(
+            GOOD + "initial: {position: [0, 0, -1]\n",
+            None,
+            re.escape(
+                "invalid YAML: while parsing a flow mapping, expected ',' or '}', "
+                "but got '<stream end>'"
+            ),
+            at="initial:",
+        ),
+        id="yaml-unclosed-flow-mapping-at-end",
         marks=pytest.mark.xfail(
             strict=True,
-            reason="reports the end of the file (line 29) and only 'found unexpected end of "
-            "stream'; should point at the opening quote (the context mark, line 1) and say "
-            "'while scanning a quoted scalar'",
+            reason="reported at line 30, the empty line after the last one (the stream end), "
+            "not at line 29 where the '{' opens: the end-of-stream check in load_yaml looks "
+            "for 'end of stream' and misses \"but got '<stream end>'\"",
+        ),
+    ),
+    pytest.param(
+        Bad(
+            edit("a small overlay", "a small\x00overlay"),
+            None,
+            re.escape("invalid YAML: unacceptable character #x0000: special characters are ")
+            + "not allowed",
+            at="small",
+        ),
+        id="yaml-nul-character",
+        marks=pytest.mark.xfail(
+            strict=True,
+            reason="a NUL or other control character (e.g. pasted \\x07) escapes as "
+            "yaml.reader.ReaderError (a traceback): the loader is constructed outside the "
+            "try, and the error's text has a second line ('in \"<unicode string>\", "
+            "position 28'); should be one SpecError line at line 2",
+        ),
+    ),
+    pytest.param(
+        Bad(GOOD + "extra: &loop [*loop]\n", None, "invalid YAML: .*", at="extra:"),
+        id="yaml-recursive-alias",
+        marks=pytest.mark.xfail(
+            strict=True,
+            reason="an alias inside its own anchor ('&loop [*loop]') escapes as RecursionError "
+            "(a traceback): _construct_tree follows aliases without noticing the cycle",
         ),
     ),
     pytest.param(
@@ -222,11 +290,6 @@ LOAD_CASES = [
             at="---",
         ),
         id="yaml-two-documents",
-        marks=pytest.mark.xfail(
-            strict=True,
-            reason="message is just 'invalid YAML: but found another document': the YAML "
-            "error's context ('expected a single document in the stream') is dropped",
-        ),
     ),
     pytest.param(
         Bad(
@@ -404,7 +467,7 @@ LOAD_CASES = [
         Bad(
             edit("{volume: 0.0001,", "{density: 1880.0, volume: 0.0001,"),
             "links.thruster_1",
-            ONE_OF + r" \(got .*\)",
+            re.escape("both 'density' and 'volume' are given; give exactly one"),
             at="thruster_1: {",
         ),
         id="both-density-and-volume",
@@ -413,7 +476,7 @@ LOAD_CASES = [
         Bad(
             edit("{density: 970.0, drag_area: 0.03}", "{drag_area: 0.03}"),
             "links.bottom_plate",
-            ONE_OF + r" \(got .*\)",
+            re.escape("neither 'density' [kg/m³] nor 'volume' [m³] is given; give one"),
             at="bottom_plate:",
         ),
         id="neither-density-nor-volume",
@@ -431,9 +494,7 @@ LOAD_CASES = [
         Bad(
             edit("axis: [1, 0, 0]}", "axis: [1, 0, 0, 0]}"),
             "thrusters.t1.axis",
-            re.escape(
-                "Tuple should have at most 3 items after validation, not 4 (got [1, 0, 0, 0])"
-            ),
+            re.escape("expected 3 numbers [x, y, z] (got [1, 0, 0, 0])"),
             at="t1:",
         ),
         id="axis-four-numbers",
@@ -442,15 +503,64 @@ LOAD_CASES = [
         Bad(
             edit("axis: [1, 0, 0]}", "axis: [1, 0]}"),
             "thrusters.t1.axis",
-            r".*3.*\(got \[1, 0\]\)",
+            re.escape("expected 3 numbers [x, y, z] (got [1, 0])"),
             at="t1:",
         ),
         id="axis-two-numbers",
-        marks=pytest.mark.xfail(
-            strict=True,
-            reason="says 'thrusters.t1.axis[2]: required key is missing' - an axis is a list, "
-            "not a mapping; should say that 3 numbers [x, y, z] are expected and show [1, 0]",
+    ),
+    pytest.param(
+        Bad(
+            edit("axis: [1, 0, 0]}", "axis: [true, 0, 0]}"),
+            "thrusters.t1.axis",
+            re.escape("expected 3 numbers [x, y, z] (got [True, 0, 0])"),
+            at="t1:",
         ),
+        id="axis-boolean-item",
+    ),
+    pytest.param(
+        Bad(
+            edit("axis: [1, 0, 0]}", "axis: [1, 0, 0], position: [0, 0, a]}"),
+            "thrusters.t1.position",
+            re.escape("expected 3 numbers [x, y, z] (got [0, 0, 'a'])"),
+            at="t1:",
+        ),
+        id="position-string-item",
+    ),
+    pytest.param(
+        Bad(
+            edit("axis: [1, 0, 0]}", "axis: [1, 0, 0], position: 0}"),
+            "thrusters.t1.position",
+            re.escape("expected 3 numbers [x, y, z] (got 0)"),
+            at="t1:",
+        ),
+        id="position-a-number",
+    ),
+    pytest.param(
+        Bad(
+            edit("axis: [1, 0, 0]}", "axis: [1, 0, 0], position: [0, 0, .nan]}"),
+            "thrusters.t1.position[2]",
+            re.escape("Input should be a finite number (got nan)"),
+            at="t1:",
+        ),
+        id="position-nan",
+    ),
+    pytest.param(
+        Bad(
+            edit("{volume: 0.0001,", "{volume: 0.0001, center_of_buoyancy: [0, 0],"),
+            "links.thruster_1.center_of_buoyancy",
+            re.escape("expected 3 numbers [x, y, z] (got [0, 0])"),
+            at="thruster_1: {",
+        ),
+        id="center-of-buoyancy-two-numbers",
+    ),
+    pytest.param(
+        Bad(
+            GOOD + "initial:\n  rpy: [0, 0, 0, 0]\n",
+            "initial.rpy",
+            re.escape("expected 3 numbers [x, y, z] (got [0, 0, 0, 0])"),
+            at="rpy:",
+        ),
+        id="initial-rpy-four-numbers",
     ),
     pytest.param(
         Bad(
@@ -469,10 +579,30 @@ LOAD_CASES = [
             at="direction: true",
         ),
         id="direction-boolean",
+    ),
+    pytest.param(
+        Bad(
+            edit("    direction: 1\n", "    direction: yes\n"),
+            "thrusters.t1.direction",
+            re.escape("Input should be 1 or -1 (got True)"),
+            at="direction: yes",
+        ),
+        id="direction-boolean-in-defaults",
+    ),
+    pytest.param(
+        Bad(
+            edit("  density: 1000.0", "  density: true"),
+            "water.density",
+            re.escape("expected a number, not a boolean (got True)"),
+            at="density: true",
+        ),
+        id="number-boolean",
         marks=pytest.mark.xfail(
             strict=True,
-            reason="YAML 'true' (also 'yes', 'on') is accepted as direction 1 without a word "
-            "(pydantic lax mode: True == 1); a boolean is surely a mistake and should be refused",
+            reason="'density: true' (or yes/on) loads as water of 1 kg/m³ without a word "
+            "(pydantic lax mode turns True into 1.0 for every float field: drag_area, step, "
+            "...); refused for direction and profile commands, it should be for numbers too "
+            "(the wording here is a suggestion)",
         ),
     ),
     pytest.param(
@@ -519,21 +649,12 @@ LOAD_CASES = [
     # --- simulation periods -------------------------------------------------------------------
     pytest.param(
         Bad(
-            edit("  step: 0.01", "  step: 0.003"),
-            "simulation.step",
-            re.escape("step 0.003 s must divide control_period 0.01 s"),
-            at="step:",
+            edit("  output_period: 0.05", "  output_period: 0.05\n  tolerance: -1"),
+            "simulation.tolerance",
+            re.escape("Input should be greater than or equal to 0 (got -1)"),
+            at="tolerance:",
         ),
-        id="step-does-not-divide-control-period",
-    ),
-    pytest.param(
-        Bad(
-            edit("  step: 0.01", "  step: 0.02"),
-            "simulation.step",
-            re.escape("step 0.02 s must divide control_period 0.01 s"),
-            at="step:",
-        ),
-        id="step-longer-than-control-period",
+        id="negative-tolerance",
     ),
     pytest.param(
         Bad(
@@ -556,45 +677,26 @@ LOAD_CASES = [
     # --- encoding and empty files -------------------------------------------------------------
     pytest.param(
         Bad(
-            edit("a small overlay", "caf\xe9").encode("latin-1"),
+            LATIN1,
             None,
-            re.escape("cannot read file ('utf-8' codec can't decode byte 0xe9 in position ")
-            + r"\d+"
-            + re.escape(": invalid continuation byte)"),
+            re.escape(f"not UTF-8 text: byte 0xe9 at offset {LATIN1.index(0xE9)} cannot be decoded"),
+            line=2,
         ),
         id="non-utf8-bytes",
     ),
     pytest.param(
         Bad(
-            edit("a small overlay", "caf\xe9").encode("latin-1"),
+            GOOD.encode("utf-16"),
             None,
-            ".*UTF-8.*",
-            line=2,
+            re.escape("not UTF-8 text: byte 0xff at offset 0 cannot be decoded"),
+            line=1,
         ),
-        id="non-utf8-bytes-line",
-        marks=pytest.mark.xfail(
-            strict=True,
-            reason="gives no line, only a character offset ('in position 30') from the codec; "
-            "should name the line of the bad byte (2)",
-        ),
+        id="utf16-file",
     ),
+    pytest.param(Bad(b"", None, re.escape("the file is empty (no YAML content)")), id="empty-file"),
     pytest.param(
-        Bad(b"", None, ".*empty.*"),
-        id="empty-file",
-        marks=pytest.mark.xfail(
-            strict=True,
-            reason="an empty file reads as {} and says 'name: required key is missing'; "
-            "should say the file is empty",
-        ),
-    ),
-    pytest.param(
-        Bad("# nothing here yet\n\n", None, ".*empty.*"),
+        Bad("# nothing here yet\n\n", None, re.escape("the file is empty (no YAML content)")),
         id="comments-only-file",
-        marks=pytest.mark.xfail(
-            strict=True,
-            reason="a file of comments says 'name: required key is missing'; should say it "
-            "has no content",
-        ),
     ),
 ]
 
@@ -631,19 +733,21 @@ def test_bad_overlay(folder: Path, case: Bad) -> None:
         ),
     ],
 )
-@pytest.mark.xfail(
-    strict=True,
-    reason="a cross-field check appends the whole entry, cut at 40 characters: "
-    "\"(got {'density': 1880.0, 'volume': 0.0001, '...)\"; it should say which case it is "
-    "(both given / neither given) instead of dumping the truncated mapping",
-)
 def test_density_volume_message_says_what_is_wrong(folder: Path, case: Bad, what: str) -> None:
+    """A cross-field check says which case it is, without echoing the (truncated) entry."""
     path = write(folder, case.content)
     with pytest.raises(SpecError) as err:
         load_vehicle(path)
     assert err.value.key == case.key
     assert "(got {" not in err.value.message
     assert what in err.value.message
+
+
+@pytest.mark.parametrize("step", ["0.003", "0.02"])
+def test_step_need_not_divide_control_period(folder: Path, step: str) -> None:
+    """Steps adapt and are clipped to command changes: any positive largest step is valid."""
+    path = write(folder, edit("  step: 0.01", f"  step: {step}"))
+    assert load_vehicle(path).spec.simulation.step == float(step)
 
 
 def test_missing_overlay_file(tmp_path: Path) -> None:

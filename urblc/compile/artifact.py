@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import zipfile
 from pathlib import Path
+from typing import Any, cast
 
 import numpy as np
 
@@ -66,7 +67,7 @@ def save(vehicle: CompiledVehicle, path: Path) -> None:
     for name in ThrusterParams.FIELDS:
         arrays[f"thruster_{name}"] = getattr(vehicle.thrusters, name)
     with atomic_write(path, "wb") as out:
-        np.savez(out, **arrays)
+        np.savez(out, **cast(dict[str, Any], arrays))
 
 
 def load(path: Path) -> CompiledVehicle:

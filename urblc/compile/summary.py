@@ -36,9 +36,10 @@ def warnings(vehicle: CompiledVehicle) -> list[str]:
     weight = vehicle.mass * vehicle.gravity
     if weight > 0 and abs(vehicle.net_buoyancy) > 0.1 * weight:
         state = "floats" if vehicle.net_buoyancy > 0 else "sinks"
+        share = abs(vehicle.net_buoyancy) / weight
         out.append(
-            f"net buoyancy is {vehicle.net_buoyancy:+.1f} N ({abs(vehicle.net_buoyancy) / weight:.0%}"
-            f" of the weight): it {state} fast"
+            f"net buoyancy is {vehicle.net_buoyancy:+.1f} N ({share:.0%} of the weight): "
+            f"it {state} fast"
         )
     n = len(vehicle.thruster_names)
     alloc = vehicle.allocation
@@ -50,7 +51,9 @@ def warnings(vehicle: CompiledVehicle) -> list[str]:
         if n and frac < REACHABLE_MIN:
             out.append(f"{axis} is not controllable by the thrusters: {axis} demands are ignored")
         elif n and frac < 0.99:
-            out.append(f"{axis} is coupled to other axes: B makes {frac:.0%} of a pure {axis} demand")
+            out.append(
+                f"{axis} is coupled to other axes: B makes {frac:.0%} of a pure {axis} demand"
+            )
     return out
 
 

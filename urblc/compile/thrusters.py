@@ -133,11 +133,23 @@ def allocation(
         B[:3, j] = d
         B[3:, j] = np.cross(positions[j] - cg, d) + ratio[j] * d
     if n == 0:
-        return Allocation(B, B.T, 0, float("inf"), np.zeros(6), np.zeros(6), np.zeros(0),
-                          np.zeros(0), curve_u, curve)
+        return Allocation(
+            B,
+            B.T,
+            0,
+            float("inf"),
+            np.zeros(6),
+            np.zeros(6),
+            np.zeros(0),
+            np.zeros(0),
+            curve_u,
+            curve,
+        )
     sv = np.linalg.svd(B, compute_uv=False)
     rank = int(np.sum(sv > RANK_TOL * sv[0])) if sv[0] > 0 else 0
-    condition = float(sv[0] / sv[-1]) if len(sv) == 6 and sv[-1] > RANK_TOL * sv[0] else float("inf")
+    condition = (
+        float(sv[0] / sv[-1]) if len(sv) == 6 and sv[-1] > RANK_TOL * sv[0] else float("inf")
+    )
     inverse = np.linalg.pinv(B, rcond=RANK_TOL)
     thrust_max = curve.max(axis=0)
     thrust_min = curve.min(axis=0)

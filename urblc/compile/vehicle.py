@@ -109,7 +109,11 @@ def compile_vehicle(loaded: LoadedVehicle) -> CompiledVehicle:
         X = placement(name, ("links", name))
         inertial = info.links[name]
         com = X.act(inertial.com)
-        volume = hydro.volume if hydro.volume is not None else inertial.mass / hydro.density
+        if hydro.volume is not None:
+            volume = hydro.volume
+        else:
+            assert hydro.density is not None  # the schema asks for exactly one
+            volume = inertial.mass / hydro.density
         cob = com if hydro.center_of_buoyancy is None else X.act(np.array(hydro.center_of_buoyancy))
         links.append(
             LinkField(
@@ -123,7 +127,9 @@ def compile_vehicle(loaded: LoadedVehicle) -> CompiledVehicle:
             )
         )
     unmodelled = [
-        name for name, inertial in info.links.items() if inertial.mass > 0 and name not in spec.links
+        name
+        for name, inertial in info.links.items()
+        if inertial.mass > 0 and name not in spec.links
     ]
 
     names = list(spec.thrusters)

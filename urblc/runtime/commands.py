@@ -33,7 +33,11 @@ class ProfileSource:
     """A command profile, precomputed on the control-period grid of a run."""
 
     def __init__(
-        self, profile: LoadedProfile, vehicle: CompiledVehicle, control_period: float, duration: float
+        self,
+        profile: LoadedProfile,
+        vehicle: CompiledVehicle,
+        control_period: float,
+        duration: float,
     ) -> None:
         self.profile = profile
         self.period = control_period
@@ -50,7 +54,7 @@ class ProfileSource:
 
     def command(self, t: float) -> np.ndarray:
         """Commands held over the control period that contains t."""
-        i = min(int(round(t / self.period)), len(self.commands) - 1)
+        i = min(round(t / self.period), len(self.commands) - 1)
         return self.commands[i]
 
     def held_until(self, k: int, period: float) -> int:

@@ -36,6 +36,7 @@ import math
 import numpy as np
 
 from urblc.runtime.dynamics import System
+from urblc.runtime.forces import FieldModel
 
 GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
 
@@ -50,7 +51,7 @@ class Stepper:
     """
 
     def __init__(self, system: System, h: float, tolerance: float = 1e-6) -> None:
-        if system.forces and any(type(f).__name__ != "FieldModel" for f in system.forces):
+        if len(system.forces) > 1 or not all(isinstance(f, FieldModel) for f in system.forces):
             raise ValueError("the fused stepper knows the field model only")
         self.system = system
         self.h = h
@@ -60,6 +61,7 @@ class Stepper:
         self.ns = nv + n  # v and currents; then the lagged voltages
         ny = system.ny
         field = system.forces[0] if system.forces else None
+        assert field is None or isinstance(field, FieldModel)
         D = field.damping if field is not None else np.zeros((6, 6))
         K = field.buoyancy if field is not None else np.zeros((6, 3))
         w = np.arange(6, nv)  # rotor speeds in z

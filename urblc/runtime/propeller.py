@@ -44,12 +44,11 @@ class PropellerModel:
         self.vsup = p.voltage
         self.lag = p.lag
         # v_a = G ν: velocity of each rotor centre along its axis (ν = body twist)
-        self.G = np.array([np.r_[n, np.cross(r, n)] for n, r in zip(axes, positions)]).reshape(
-            self.n, 6
-        )
+        rows = [np.r_[n, np.cross(r, n)] for n, r in zip(axes, positions, strict=True)]
+        self.G = np.array(rows).reshape(self.n, 6)
         # root wrench = Bt @ [F; direction·τ_load]: thrust at the rotor, load couple along n
         self.Bt = np.zeros((6, 2 * self.n))
-        for j, (n, r) in enumerate(zip(axes, positions)):
+        for j, (n, r) in enumerate(zip(axes, positions, strict=True)):
             self.Bt[:3, j] = n
             self.Bt[3:, j] = skew(r) @ n
             self.Bt[3:, self.n + j] = n

@@ -76,7 +76,8 @@ def reference_run(
     k = 0
     while k < steps:
         end = min(steps, held_until(k, control_period)) if held_until else k + 1
-        end = max(end, k + 1)
+        # at most ~1 s per call: SciPy's finite-difference Jacobian degrades on long spans
+        end = max(min(end, k + max(1, round(1.0 / control_period))), k + 1)
         t0, t1 = k * control_period, end * control_period
         sol = solve_ivp(
             f(command(t0)),

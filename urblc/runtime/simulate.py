@@ -86,9 +86,9 @@ class _Integrator:
 
     Rows due inside a step are interpolated (dense output): the configuration along the
     step's own path, ``integrate(q_n, θ·tangent)`` (a constant twist: exact for a steady
-    screw motion, and unambiguous however far the step turns), the rest linearly. The step controller bounds the
-    interpolation error with the step's own (its estimate is the first-order
-    solution's error, of the same order as the linear interpolant's).
+    screw motion, and unambiguous however far the step turns), the rest linearly. The
+    step controller bounds the interpolation error with the step's own (its estimate is
+    the first-order solution's error, of the same order as the linear interpolant's).
     """
 
     MIN_STEP = 1e-7  # [s] below this the run is declared diverged

@@ -29,7 +29,6 @@ from urblc.schema.yamlio import LineMap, load_yaml, validate
 AXES = ("surge", "sway", "heave", "roll", "pitch", "yaw")
 
 
-
 def _unit(value: Any, what: str = "") -> float:
     if isinstance(value, bool):
         raise ValueError(f"expected a number in [-1, 1]{what}, not a boolean")

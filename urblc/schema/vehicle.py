@@ -18,7 +18,6 @@ from urblc.errors import SpecError
 from urblc.schema.yamlio import KeyPath, LineMap, load_yaml, validate
 
 
-
 def _three_numbers(value: Any) -> Any:
     if not isinstance(value, list | tuple) or len(value) != 3:
         raise ValueError("expected 3 numbers [x, y, z]")
@@ -169,7 +168,9 @@ class InitialPose(Frozen):
 class Defaults(Frozen):
     """Entries merged under every link / thruster before validation."""
 
-    link: dict[str, Any] = Field(default_factory=dict, description="defaults of every links.* entry")
+    link: dict[str, Any] = Field(
+        default_factory=dict, description="defaults of every links.* entry"
+    )
     thruster: dict[str, Any] = Field(
         default_factory=dict, description="defaults of every thrusters.* entry"
     )
@@ -181,7 +182,7 @@ class VehicleSpec(Frozen):
     name: str = Field(description="vehicle name")
     description: str = Field("", description="free text")
     urdf: str = Field(description="path of the URDF, relative to this file")
-    water: Water = Field(default_factory=Water)
+    water: Water = Water()
     defaults: Defaults = Field(default_factory=Defaults)
     links: dict[str, LinkHydro] = Field(
         default_factory=dict, description="hydrodynamics per URDF link name"
@@ -189,9 +190,11 @@ class VehicleSpec(Frozen):
     thrusters: dict[str, Thruster] = Field(
         default_factory=dict, description="thrusters by name, in numbering order"
     )
-    simulation: Simulation = Field(default_factory=Simulation)
-    initial: InitialPose = Field(default_factory=InitialPose)
-    profiles: str = Field("profiles", description="folder of command profiles, relative to this file")
+    simulation: Simulation = Simulation()
+    initial: InitialPose = InitialPose()
+    profiles: str = Field(
+        "profiles", description="folder of command profiles, relative to this file"
+    )
 
 
 @dataclass(frozen=True)

@@ -75,7 +75,10 @@ def _construct_tree(loader: _LineLoader, node: yaml.Node, loc: KeyPath, lines: d
             key = loader.construct_object(key_node, deep=True)
             if not isinstance(key, str | int | float | bool):
                 raise SpecError(
-                    loader.name, None, "mapping keys must be plain names", key_node.start_mark.line + 1
+                    loader.name,
+                    None,
+                    "mapping keys must be plain names",
+                    key_node.start_mark.line + 1,
                 )
             skey = str(key)
             if skey in out:
