@@ -398,42 +398,39 @@ def test_corrupt_artifact_is_one_line(artifact: Path, tmp_path: Path, out: Path,
 
 
 @pytest.mark.parametrize(
-    "make",
+    ("make", "detail"),
     [
-        pytest.param(
-            CORRUPT[0].values[0],
-            id="random-bytes",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason='a .urblc file that is not a zip is read as a YAML overlay: "cannot '
-                "read file ('utf-8' codec can't decode byte 0x.. in position 0 ...)\"",
-            ),
-        ),
-        pytest.param(
-            CORRUPT[1].values[0],
-            id="foreign-zip",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason='a zip that is not ours says "corrupted urblc build artifact '
-                "('header')\" instead of 'not a urblc build artifact'",
-            ),
-        ),
-        pytest.param(
-            CORRUPT[2].values[0],
-            id="truncated",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="a truncated artifact is no longer recognised as a zip by "
-                "zipfile.is_zipfile, so it is parsed as YAML: \"cannot read file ('utf-8' "
-                "codec can't decode byte ...)\"",
-            ),
-        ),
+        # the detail of random bytes is numpy's pickle refusal: see test_artifact.py
+        pytest.param(CORRUPT[0].values[0], None, id="random-bytes"),
+        pytest.param(CORRUPT[1].values[0], "(no urblc header)", id="foreign-zip"),
+        pytest.param(CORRUPT[2].values[0], "(File is not a zip file)", id="truncated"),
     ],
 )
-def test_corrupt_artifact_message(artifact: Path, tmp_path: Path, out: Path, make) -> None:
+def test_corrupt_artifact_message(
+    artifact: Path, tmp_path: Path, out: Path, make, detail: str | None
+) -> None:
+    """A ``.urblc`` file is always read as an artifact, never as a YAML overlay."""
     bad = make(tmp_path, artifact)
     result = invoke("run", "--vehicle", bad, "--profile", "forward", "-o", out / "x.csv")
-    assert_one_line_error(result, f"{bad}: not a urblc build artifact")
+    line = assert_one_line_error(result, f"urblc: error: {bad}: not a urblc build artifact (")
+    if detail is not None:
+        assert line == f"urblc: error: {bad}: not a urblc build artifact {detail}"
+    assert files_in(out) == []
+
+
+@pytest.mark.parametrize("command", ["run", "build"])
+def test_output_parent_is_a_file(artifact: Path, tmp_path: Path, command: str) -> None:
+    """The parent of -o exists but is a file: the write fails as one line, nothing is left."""
+    (tmp_path / "notes.txt").write_text("mine\n")
+    target = tmp_path / "notes.txt" / ("x.csv" if command == "run" else "b.urblc")
+    if command == "run":
+        args = ["run", "--vehicle", artifact, "--profile", "forward", "--duration", "0.1"]
+    else:
+        args = ["build", VEHICLE]
+    line = assert_one_line_error(invoke(*args, "-o", target))
+    assert line == f"urblc: error: {target}: cannot write (Not a directory)"
+    assert files_in(tmp_path) == ["notes.txt"]
+    assert (tmp_path / "notes.txt").read_text() == "mine\n"
 
 
 @pytest.mark.parametrize("command", ["run", "build"])
@@ -451,10 +448,20 @@ def test_output_folder_missing(artifact: Path, tmp_path: Path, command: str) -> 
     ("options", "message"),
     [
         pytest.param(
-            ["--step", "0.003"], "step 0.003 s must divide the control period {cp} s", id="step"
+            ["--step", "-1"],
+            "step must be a positive number of seconds, got -1.0",
+            id="negative-step",
         ),
         pytest.param(
             ["--step", "0"], "step must be a positive number of seconds, got 0.0", id="zero-step"
+        ),
+        pytest.param(
+            ["--step", "nan"], "step must be a positive number of seconds, got nan", id="nan-step"
+        ),
+        pytest.param(
+            ["--output-period", "0"],
+            "output period must be a positive number of seconds, got 0.0",
+            id="zero-output-period",
         ),
         pytest.param(
             ["--output-period", "0.015"],
@@ -471,13 +478,33 @@ def test_output_folder_missing(artifact: Path, tmp_path: Path, command: str) -> 
             "duration must be a positive number of seconds, got 0.0",
             id="zero-duration",
         ),
+        pytest.param(
+            ["--duration", "nan"],
+            "duration must be a positive number of seconds, got nan",
+            id="nan-duration",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="traceback 'ValueError: cannot convert float NaN to integer' from "
+                "ProfileSource (commands.py): cli.run builds the command grid before "
+                "simulate() checks the duration",
+            ),
+        ),
+        pytest.param(
+            ["--duration", "inf"],
+            "duration must be a positive number of seconds, got inf",
+            id="infinite-duration",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="traceback 'OverflowError: cannot convert float infinity to integer' "
+                "from ProfileSource (commands.py), before simulate() checks the duration",
+            ),
+        ),
     ],
 )
 def test_bad_run_options(
     artifact: Path, out: Path, bluerov2: CompiledVehicle, options: list[str], message: str
 ) -> None:
-    """Messages name the vehicle's control period ({cp}); 0.003 and 0.015 fit neither 0.01
-    nor 0.02."""
+    """Messages name the vehicle's control period ({cp}); 0.015 fits neither 0.01 nor 0.02."""
     result = invoke(
         "run", "--vehicle", artifact, "--profile", "forward", *options, "-o", out / "x.csv"
     )
@@ -559,16 +586,12 @@ def test_failed_write_keeps_the_old_csv(artifact: Path, out: Path, disk_full) ->
     assert target.read_text() == "old results\n"
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="an OSError while writing the CSV (disk full, permission denied) is not a "
-    "UrblcError: it escapes the CLI as a traceback instead of one 'urblc: error:' line",
-)
 def test_failed_write_is_one_line(artifact: Path, out: Path, disk_full) -> None:
     target = out / "x.csv"
     result = invoke("run", "--vehicle", artifact, "--profile", "forward", "--duration", "1",
                     "-o", target)  # fmt: skip
-    assert_one_line_error(result, str(target), "No space left on device")
+    line = assert_one_line_error(result)
+    assert line == f"urblc: error: {target}: cannot write (No space left on device)"
 
 
 def test_simulation_error_leaves_no_csv(
@@ -600,33 +623,33 @@ def no_log_handlers() -> Iterator[None]:
         root.handlers[:] = saved
 
 
+URDF_TEXT = URDF.read_text(encoding="utf-8")
+
+
 @pytest.mark.parametrize(
-    "urdf",
+    ("urdf", "message"),
     [
-        pytest.param(
-            URDF.read_text(encoding="utf-8")[:10000],
-            id="truncated-urdf",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason='yourdfpy logs "Couldn\'t find end of Start Tag ..." and "Using '
-                "different parsing approach.\" to stderr before urblc's own error line: 3 "
-                "lines where one is promised",
-            ),
-        ),
+        pytest.param(URDF_TEXT[:10000], "not a valid URDF (XML: ", id="truncated-urdf"),
         pytest.param(
             '<?xml version="1.0"?>\n<vehicle name="x"><link name="base_link"/></vehicle>\n',
+            "not a valid URDF (root element <vehicle>, expected <robot>)",
             id="root-not-robot",
+        ),
+        pytest.param(
+            URDF_TEXT.replace('<parent link="base_link"/>', '<parent link="nowhere"/>', 1),
+            "Pinocchio cannot build the URDF (",
+            id="joint-parent-not-a-link",
             marks=pytest.mark.xfail(
                 strict=True,
-                reason='urdfdom (C++, inside Pinocchio) prints "Error: Could not find the '
-                "'robot' element in the xml file / at line 112 in .../model.cpp\" on fd 2 "
-                "before urblc's own error line",
+                reason='urdfdom (C++, inside Pinocchio) prints "Error: Failed to build tree: '
+                'parent link [nowhere] of joint [bottom_plate_joint] not found. ... / at line '
+                "262 in .../model.cpp\" on fd 2 before urblc's own error line",
             ),
         ),
     ],
 )
 def test_bad_urdf_is_one_line_on_stderr(
-    tmp_path: Path, out: Path, capfd: pytest.CaptureFixture, urdf: str
+    tmp_path: Path, out: Path, capfd: pytest.CaptureFixture, urdf: str, message: str
 ) -> None:
     (tmp_path / "broken.urdf").write_text(urdf, encoding="utf-8")
     text = VEHICLE.read_text(encoding="utf-8").replace(
@@ -638,6 +661,6 @@ def test_bad_urdf_is_one_line_on_stderr(
     with no_log_handlers():
         result = invoke("build", vehicle, "-o", out / "b.urblc")
     native = capfd.readouterr()
-    assert_one_line_error(result, str((tmp_path / "broken.urdf").resolve()))
     assert native.err == "" and native.out == ""
+    assert_one_line_error(result, f"{(tmp_path / 'broken.urdf').resolve()}:", message)
     assert files_in(out) == []

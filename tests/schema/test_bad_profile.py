@@ -78,11 +78,6 @@ CASES = [
             at="surge",
         ),
         id="demand-above-one",
-        marks=pytest.mark.xfail(
-            strict=True,
-            reason="the key reads 'segments[0].demand.surge.constrained-float': pydantic's "
-            "union branch name leaks into the dotted key",
-        ),
     ),
     pytest.param(
         Bad(
@@ -92,9 +87,6 @@ CASES = [
             at="surge",
         ),
         id="demand-below-minus-one",
-        marks=pytest.mark.xfail(
-            strict=True, reason="key ends in '.constrained-float' (pydantic union branch name)"
-        ),
     ),
     pytest.param(
         Bad(
@@ -104,37 +96,104 @@ CASES = [
             at="t1: 2",
         ),
         id="thruster-command-above-one",
-        marks=pytest.mark.xfail(
-            strict=True, reason="key ends in '.constrained-float' (pydantic union branch name)"
+    ),
+    pytest.param(
+        Bad(
+            seg("    thrusters: {t1: no}\n"),
+            "segments[0].thrusters.t1",
+            re.escape("expected a number in [-1, 1], not a boolean (got False)"),
+            at="t1: no",
         ),
+        id="thruster-command-boolean",
+    ),
+    pytest.param(
+        Bad(
+            seg("    thrusters: {t1: [0, 2]}\n"),
+            "segments[0].thrusters.t1",
+            re.escape("Input should be less than or equal to 1 (ramp end) (got [0, 2])"),
+            at="t1: [0, 2]",
+        ),
+        id="thruster-ramp-end-above-one",
     ),
     pytest.param(
         Bad(
             seg("    demand: {surge: [0, 0.5, 1]}\n"),
             "segments[0].demand.surge",
-            r"(?=.*(?:ramp|\[from, to\]))(?!.*valid number).*\[0, 0\.5, 1\].*",
+            re.escape("a ramp is [from, to]: 2 numbers, not 3 (got [0, 0.5, 1])"),
             at="surge",
         ),
         id="ramp-with-three-numbers",
-        marks=pytest.mark.xfail(
-            strict=True,
-            reason="says 'segments[0].demand.surge.constrained-float: Input should be a valid "
-            "number (got [0, 0.5, 1])': only the scalar branch of 'number or [from, to]' is "
-            "reported; should say a ramp is [from, to] (2 numbers) and show the 3 given",
+    ),
+    pytest.param(
+        Bad(
+            seg("    demand: {surge: [0.5]}\n"),
+            "segments[0].demand.surge",
+            re.escape("a ramp is [from, to]: 2 numbers, not 1 (got [0.5])"),
+            at="surge",
         ),
+        id="ramp-with-one-number",
+    ),
+    pytest.param(
+        Bad(
+            seg("    demand:\n      surge:\n        - 0\n        - 1\n        - 1\n"),
+            "segments[0].demand.surge",
+            re.escape("a ramp is [from, to]: 2 numbers, not 3 (got [0, 1, 1])"),
+            at="surge:",
+        ),
+        id="block-ramp-with-three-numbers",
     ),
     pytest.param(
         Bad(
             seg("    demand: {surge: [0, 1.5]}\n"),
-            "segments[0].demand.surge[1]",
-            re.escape("Input should be less than or equal to 1 (got 1.5)"),
+            "segments[0].demand.surge",
+            re.escape("Input should be less than or equal to 1 (ramp end) (got [0, 1.5])"),
             at="surge",
         ),
         id="ramp-end-above-one",
+    ),
+    pytest.param(
+        Bad(
+            seg("    demand: {heave: [-1.5, 0]}\n"),
+            "segments[0].demand.heave",
+            re.escape("Input should be greater than or equal to -1 (ramp start) (got [-1.5, 0])"),
+            at="heave",
+        ),
+        id="ramp-start-below-minus-one",
+    ),
+    pytest.param(
+        Bad(
+            seg("    demand: {surge: [0, true]}\n"),
+            "segments[0].demand.surge",
+            re.escape("expected a number in [-1, 1] (ramp end), not a boolean (got [0, True])"),
+            at="surge",
+        ),
+        id="ramp-end-boolean",
+    ),
+    pytest.param(
+        Bad(
+            seg("    demand: {surge: [0, null]}\n"),
+            "segments[0].demand.surge",
+            re.escape("Input should be a valid number (ramp end) (got [0, None])"),
+            at="surge",
+        ),
+        id="ramp-end-null",
+    ),
+    pytest.param(
+        Bad(
+            seg("    demand: {surge: [fast, 0]}\n"),
+            "segments[0].demand.surge",
+            re.escape(
+                "Input should be a valid number, unable to parse string as a number "
+                "(ramp start) (got ['fast', 0])"
+            ),
+            at="surge",
+        ),
+        id="ramp-start-not-a-number",
         marks=pytest.mark.xfail(
             strict=True,
-            reason="says 'segments[0].demand.surge.constrained-float: Input should be a valid "
-            "number (got [0, 1.5])'; should say the ramp's end 1.5 is above 1",
+            reason="the ' (ramp start)' / ' (ramp end)' note is missing for a string that is "
+            "not a number (profile._unit's string branch drops it), so the user is not told "
+            "which end is wrong",
         ),
     ),
     pytest.param(
@@ -147,35 +206,45 @@ CASES = [
             at="surge",
         ),
         id="demand-not-a-number",
-        marks=pytest.mark.xfail(
-            strict=True, reason="key ends in '.constrained-float' (pydantic union branch name)"
+    ),
+    pytest.param(
+        Bad(
+            seg("    demand: {surge: null}\n"),
+            "segments[0].demand.surge",
+            re.escape("Input should be a valid number (got None)"),
+            at="surge",
         ),
+        id="demand-null",
+    ),
+    pytest.param(
+        Bad(
+            seg("    demand: {surge: .inf}\n"),
+            "segments[0].demand.surge",
+            re.escape("Input should be less than or equal to 1 (got inf)"),
+            at="surge",
+        ),
+        id="demand-infinite",
     ),
     pytest.param(
         Bad(
             seg("    demand: {surge: true}\n"),
             "segments[0].demand.surge",
-            ".*",
+            re.escape("expected a number in [-1, 1], not a boolean (got True)"),
             at="surge",
         ),
         id="demand-boolean",
-        marks=pytest.mark.xfail(
-            strict=True,
-            reason="'surge: true' (or yes/on) is silently read as a full demand 1.0; a "
-            "boolean is surely a mistake and should be refused",
-        ),
     ),
     pytest.param(
         Bad(
             seg("    demand: {surge: 0.5}\n    thrusters: {t1: 0.2}\n"),
             "segments[0]",
-            ONE_OF + r" \(got .*\)",
+            ONE_OF,
             at="duration: 2.0",
         ),
         id="demand-and-thrusters",
     ),
     pytest.param(
-        Bad(seg(""), "segments[0]", ONE_OF + r" \(got .*\)", at="duration: 2.0"),
+        Bad(seg(""), "segments[0]", ONE_OF, at="duration: 2.0"),
         id="neither-demand-nor-thrusters",
     ),
     pytest.param(
@@ -198,6 +267,21 @@ CASES = [
     ),
     pytest.param(
         Bad(
+            "segments:\n  - {duration: true, demand: {}}\n",
+            "segments[0].duration",
+            re.escape("expected a number, not a boolean (got True)"),
+            at="duration: true",
+        ),
+        id="duration-boolean",
+        marks=pytest.mark.xfail(
+            strict=True,
+            reason="'duration: true' (or yes/on) is silently a 1 s segment (pydantic lax mode "
+            "turns True into 1.0); booleans are refused as commands and should be as numbers "
+            "too (the wording here is a suggestion)",
+        ),
+    ),
+    pytest.param(
+        Bad(
             "description: nothing to do\nsegments: []\n",
             "segments",
             re.escape("List should have at least 1 item after validation, not 0 (got [])"),
@@ -213,7 +297,7 @@ CASES = [
         Bad(
             "segments: {duration: 1.0}\n",
             "segments",
-            re.escape("Input should be a valid list (got {'duration': 1.0})"),
+            re.escape("Input should be a valid list"),
             at="segments",
         ),
         id="segments-not-a-list",
@@ -271,14 +355,43 @@ CASES = [
         Bad(
             "segments:\n  - duration: 1.0\n    demand: {surge: 0.5\n",
             None,
-            "invalid YAML: .*",
+            re.escape(
+                "invalid YAML: while parsing a flow mapping, expected ',' or '}', "
+                "but got '<stream end>'"
+            ),
             at="surge",
         ),
         id="invalid-yaml",
         marks=pytest.mark.xfail(
             strict=True,
-            reason="an unclosed flow mapping is reported at the end of the file (line 4, "
-            "'expected ',' or '}', but got '<stream end>'') rather than where it opens (line 3)",
+            reason="an unclosed flow mapping is reported at the end of the file (line 4, after "
+            "the last line) rather than where it opens (line 3): load_yaml moves to the context "
+            "mark only for 'end of stream' problems, not for \"but got '<stream end>'\"",
+        ),
+    ),
+    pytest.param(
+        Bad(
+            "segments:\n  - duration: 1.0\n    demand: {surge: 'half}\n",
+            None,
+            re.escape("invalid YAML: while scanning a quoted scalar, found unexpected end of stream"),
+            at="surge",
+        ),
+        id="unterminated-quote",
+    ),
+    pytest.param(
+        Bad(
+            "segments:\n  - duration: 1.0\n    demand: {surge: 0.5}  # \x1b[0m\n",
+            None,
+            re.escape("invalid YAML: unacceptable character #x001b: special characters are ")
+            + "not allowed",
+            at="surge",
+        ),
+        id="control-character",
+        marks=pytest.mark.xfail(
+            strict=True,
+            reason="a control character (here a pasted terminal escape, even in a comment) "
+            "escapes as yaml.reader.ReaderError, a two-line traceback: the loader is built "
+            "outside load_yaml's try; should be one SpecError line at line 3",
         ),
     ),
     pytest.param(
@@ -300,13 +413,11 @@ CASES = [
         id="duplicate-key",
     ),
     pytest.param(
-        Bad("", None, ".*empty.*"),
-        id="empty-file",
-        marks=pytest.mark.xfail(
-            strict=True,
-            reason="an empty profile says 'segments: required key is missing' with no line; "
-            "should say the file is empty",
-        ),
+        Bad("", None, re.escape("the file is empty (no YAML content)")), id="empty-file"
+    ),
+    pytest.param(
+        Bad("# todo\n", None, re.escape("the file is empty (no YAML content)")),
+        id="comments-only-file",
     ),
 ]
 
@@ -333,7 +444,7 @@ def test_bad_profile(tmp_path: Path, case: Bad) -> None:
     ],
 )
 def test_out_of_range_reports_line_and_bound(tmp_path: Path, body: str, bound: str) -> None:
-    """What is right today about out-of-range values: the line, the segment and the bound."""
+    """Out-of-range values on any axis: the line, the segment and the bound."""
     text = seg(body)
     path = write(tmp_path, text)
     with pytest.raises(SpecError, match=re.escape(bound) + "$") as err:
@@ -343,7 +454,7 @@ def test_out_of_range_reports_line_and_bound(tmp_path: Path, body: str, bound: s
 
 
 def test_ramp_with_three_numbers_reports_line_and_input(tmp_path: Path) -> None:
-    """What is right today about a 3-number ramp: the line, the axis and the input shown."""
+    """A 3-number ramp: the line, the axis and the input shown."""
     path = write(tmp_path, seg("    demand: {surge: [0, 0.5, 1]}\n"))
     with pytest.raises(SpecError, match=re.escape("(got [0, 0.5, 1])") + "$") as err:
         load_profile(path)

@@ -269,7 +269,7 @@ LOAD_CASES = [
             reason="a NUL or other control character (e.g. pasted \\x07) escapes as "
             "yaml.reader.ReaderError (a traceback): the loader is constructed outside the "
             "try, and the error's text has a second line ('in \"<unicode string>\", "
-            "position 28'); should be one SpecError line at line 2",
+            "position 34'); should be one SpecError line at line 2",
         ),
     ),
     pytest.param(
@@ -784,6 +784,7 @@ class BadUrdf:
     content: str | bytes
     key: str | None
     message: str  # regex
+    line: int | None = None  # the URDF line the error must name
 
 
 COMPILE_CASES = [
@@ -829,9 +830,16 @@ def test_urdf_is_a_folder(folder: Path) -> None:
     (folder / "parts").mkdir()
     path = write(folder, edit("urdf: bluerov2.urdf", "urdf: parts"))
     urdf = (folder / "parts").resolve()
-    with pytest.raises(SpecError, match="^" + re.escape(f"{urdf}: cannot read URDF (")):
+    message = f"{urdf}: cannot read file (Is a directory)"
+    with pytest.raises(SpecError, match="^" + re.escape(message) + "$"):
         compile_path(path)
 
+
+HALF = URDF_TEXT[: len(URDF_TEXT) // 2]  # ends inside a start tag
+HALF_LAST = HALF.splitlines()[-1]  # e.g. '      <orig'
+HALF_LINE = HALF.count("\n") + 1
+URDF_LATIN1 = URDF_TEXT.replace("GENERATED", "G\xc9N\xc9RATED").encode("latin-1")
+NOT_ROBOT = '<vehicle name="x"><link name="base_link"/></vehicle>\n'
 
 URDF_CASES = [
     pytest.param(
@@ -863,33 +871,36 @@ URDF_CASES = [
         id="continuous-joint",
     ),
     pytest.param(
-        BadUrdf(URDF_TEXT[: len(URDF_TEXT) // 2], None, re.escape("not a valid URDF (") + ".*"),
+        BadUrdf(
+            HALF,
+            None,
+            re.escape(
+                "not a valid URDF (XML: Couldn't find end of Start Tag "
+                f"{HALF_LAST.strip().lstrip('<')} line {HALF_LINE}, "
+                f"line {HALF_LINE}, column {len(HALF_LAST) + 1})"
+            ),
+            line=HALF_LINE,
+        ),
         id="truncated-xml",
     ),
     pytest.param(
         BadUrdf(
-            URDF_TEXT[: len(URDF_TEXT) // 2],
+            "this is not xml",
             None,
-            re.escape("not a valid URDF (") + r".*line \d+.*",
+            re.escape("not a valid URDF (XML: Start tag expected, '<' not found, line 1, column 1)"),
+            line=1,
         ),
-        id="truncated-xml-detail",
-        marks=pytest.mark.xfail(
-            strict=True,
-            reason="says \"not a valid URDF ('NoneType' object is not subscriptable)\" (yourdfpy's "
-            "fallback parser fails after lxml); should carry the XML error and its line "
-            '("Couldn\'t find end of Start Tag ... line 302")',
-        ),
+        id="not-xml",
     ),
     pytest.param(
-        BadUrdf("this is not xml", None, re.escape("not a valid URDF (") + r".*line \d+.*"),
-        id="not-xml-detail",
-        marks=pytest.mark.xfail(
-            strict=True,
-            reason="says 'not a valid URDF (Invalid input object: NoneType)'; should carry the "
-            "XML error (\"Start tag expected, '<' not found, line 1, column 1\")",
+        BadUrdf(
+            "",
+            None,
+            re.escape("not a valid URDF (XML: Document is empty, line 1, column 1)"),
+            line=1,
         ),
+        id="empty-urdf",
     ),
-    pytest.param(BadUrdf("", None, re.escape("not a valid URDF (") + ".*"), id="empty-urdf"),
     pytest.param(
         BadUrdf(
             URDF_TEXT.replace(joint_block("bottom_plate_joint"), ""),
@@ -912,20 +923,109 @@ URDF_CASES = [
     ),
     pytest.param(
         BadUrdf(
-            '<?xml version="1.0"?>\n<vehicle name="x"><link name="base_link"/></vehicle>\n',
+            NOT_ROBOT,
             None,
-            re.escape("Pinocchio cannot build the URDF (") + ".*",
+            re.escape("not a valid URDF (root element <vehicle>, expected <robot>)"),
+            line=1,
         ),
         id="root-element-not-robot",
     ),
     pytest.param(
         BadUrdf(
-            URDF_TEXT.replace("GENERATED", "G\xc9N\xc9RATED").encode("latin-1"),
+            '<?xml version="1.0"?>\n<!-- a vehicle -->\n' + NOT_ROBOT,
             None,
-            re.escape("cannot read URDF ('utf-8' codec can't decode byte 0xc9 in position ")
-            + r"\d+: .*\)",
+            re.escape("not a valid URDF (root element <vehicle>, expected <robot>)"),
+            line=3,
+        ),
+        id="root-element-not-robot-line",
+        marks=pytest.mark.xfail(
+            strict=True,
+            reason="the root element's line is always given as 1; here <vehicle> is on line 3 "
+            "(after the XML declaration and a comment): read_urdf should use root.sourceline",
+        ),
+    ),
+    pytest.param(
+        BadUrdf(
+            URDF_LATIN1,
+            None,
+            re.escape(
+                f"not UTF-8 text: byte 0xc9 at offset {URDF_LATIN1.index(0xC9)} cannot be decoded"
+            ),
+            line=URDF_LATIN1[: URDF_LATIN1.index(0xC9)].count(b"\n") + 1,
         ),
         id="urdf-not-utf8",
+    ),
+    pytest.param(
+        BadUrdf(
+            edit('<link name="bottom_plate">', "<link>", URDF_TEXT),
+            None,
+            re.escape("not a valid URDF (") + ".*<link>.*name.*",
+            line=line_with(URDF_TEXT, '<link name="bottom_plate">'),
+        ),
+        id="link-without-name",
+        marks=pytest.mark.xfail(
+            strict=True,
+            reason="says \"not a valid URDF ('name')\" with no line (yourdfpy's KeyError); "
+            "should say that a <link> has no name attribute, at its line",
+        ),
+    ),
+    pytest.param(
+        BadUrdf(
+            edit('    <child link="bottom_plate"/>\n', "", URDF_TEXT),
+            None,
+            re.escape("not a valid URDF (") + ".*<child>.*",
+            line=line_with(URDF_TEXT, '<joint name="bottom_plate_joint"'),
+        ),
+        id="joint-without-child",
+        marks=pytest.mark.xfail(
+            strict=True,
+            reason="says \"not a valid URDF ('NoneType' object has no attribute 'get')\" with no "
+            "line; should say that joint bottom_plate_joint has no <child>, at its line",
+        ),
+    ),
+    pytest.param(
+        BadUrdf(
+            edit('<parent link="base_link"/>\n    <child link="bottom_plate"/>',
+                 '<parent link="nowhere"/>\n    <child link="bottom_plate"/>', URDF_TEXT),
+            None,
+            ".*bottom_plate_joint.*'nowhere'.*",
+            line=line_with(URDF_TEXT, '<joint name="bottom_plate_joint"'),
+        ),
+        id="joint-parent-not-a-link",
+        marks=pytest.mark.xfail(
+            strict=True,
+            reason="says only 'Pinocchio cannot build the URDF (The XML stream does not contain "
+            "a valid URDF model.)' with no line (urdfdom's real reason goes to fd 2); should "
+            "name the joint and the missing parent link 'nowhere'",
+        ),
+    ),
+    pytest.param(
+        BadUrdf(
+            URDF_TEXT.replace("</robot>", '<link name="bottom_plate"/>\n</robot>'),
+            None,
+            ".*bottom_plate.*",
+            line=URDF_TEXT.count("\n"),
+        ),
+        id="duplicate-link-name",
+        marks=pytest.mark.xfail(
+            strict=True,
+            reason="says only 'Pinocchio cannot build the URDF (The XML stream does not contain "
+            "a valid URDF model.)' with no line; should say link 'bottom_plate' is defined twice",
+        ),
+    ),
+    pytest.param(
+        BadUrdf(
+            edit('<mass value="0.25"/>', '<mass value="-0.25"/>', URDF_TEXT),
+            None,
+            ".*bottom_plate.*-0.25.*",
+            line=line_with(URDF_TEXT, '<mass value="0.25"/>'),
+        ),
+        id="negative-link-mass",
+        marks=pytest.mark.xfail(
+            strict=True,
+            reason="a link mass of -0.25 kg compiles without a word (the vehicle comes out "
+            "0.5 kg lighter); a negative mass is surely a mistake and should be refused",
+        ),
     ),
 ]
 
@@ -938,12 +1038,12 @@ def test_bad_urdf(folder: Path, case: BadUrdf) -> None:
     else:
         urdf.write_text(case.content, encoding="utf-8")
     path = write(folder, GOOD)
-    pattern = expected_pattern(urdf.resolve(), case.key, case.message, None)
+    pattern = expected_pattern(urdf.resolve(), case.key, case.message, case.line)
     with pytest.raises(SpecError, match=pattern) as err:
         compile_path(path)
     assert "\n" not in str(err.value)
     assert err.value.key == case.key
-    assert err.value.line is None
+    assert err.value.line == case.line
 
 
 def test_every_spec_error_is_a_urblc_error(folder: Path) -> None:

@@ -10,13 +10,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from urblc.compile.hydro import LinkField, buoyancy_matrix, centre_of_buoyancy, damping_matrix
 from urblc.compile.thrusters import Allocation, ThrusterParams, allocation
-from urblc.schema.vehicle import LoadedVehicle, Thruster
+
+if TYPE_CHECKING:  # the schema (pydantic models) is not needed to run an artifact
+    from urblc.schema.vehicle import LoadedVehicle, Thruster
 
 
 @dataclass(frozen=True)

@@ -46,8 +46,9 @@ class ProfileSource:
         demand, direct = profile.sample(times, vehicle.thruster_names)
         alloc = vehicle.allocation
         commands = direct.copy()
-        for i in np.flatnonzero(np.any(demand != 0.0, axis=1)):
-            commands[i] += alloc.demand_to_command(demand[i])
+        unique, inverse = np.unique(demand, axis=0, return_inverse=True)
+        mapped = np.array([alloc.demand_to_command(d) for d in unique]).reshape(len(unique), -1)
+        commands += mapped[inverse.ravel()]
         self.commands = np.clip(commands, -1.0, 1.0)
         changed = np.any(np.diff(self.commands, axis=0) != 0.0, axis=1)
         self._changes = np.flatnonzero(changed) + 1  # periods whose command differs

@@ -23,7 +23,7 @@ import numpy as np
 from pydantic import BeforeValidator, Field, model_validator
 
 from urblc.errors import SpecError
-from urblc.schema.vehicle import Frozen
+from urblc.schema.base import Frozen
 from urblc.schema.yamlio import LineMap, load_yaml, validate
 
 AXES = ("surge", "sway", "heave", "roll", "pitch", "yaw")

@@ -12,9 +12,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, field_validator, model_validator
+from pydantic import BeforeValidator, Field, field_validator, model_validator
 
 from urblc.errors import SpecError
+from urblc.schema.base import Frozen
 from urblc.schema.yamlio import KeyPath, LineMap, load_yaml, validate
 
 
@@ -36,12 +37,6 @@ def _plus_minus_one(value: Any) -> Any:
 Vec3 = Annotated[tuple[float, float, float], BeforeValidator(_three_numbers)]
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
-
-
-class Frozen(BaseModel):
-    """Base for every schema object: immutable, no unknown keys, no NaN."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class Water(Frozen):
@@ -127,10 +122,10 @@ class Thruster(Frozen):
     direction: Annotated[Literal[1, -1], BeforeValidator(_plus_minus_one)] = Field(
         description="b_dir: +1 if the rotor spins about +axis for positive thrust, −1 if reversed"
     )
-    motor: Motor
-    propeller: Propeller
-    rotor: Rotor
-    supply: Supply
+    motor: Motor = Field(description="the DC motor (see `motor`)")
+    propeller: Propeller = Field(description="propeller constants (see `propeller`)")
+    rotor: Rotor = Field(description="the rotor joint (see `rotor`)")
+    supply: Supply = Field(description="command to voltage (see `supply`)")
 
     @field_validator("axis")
     @classmethod
@@ -182,16 +177,19 @@ class VehicleSpec(Frozen):
     name: str = Field(description="vehicle name")
     description: str = Field("", description="free text")
     urdf: str = Field(description="path of the URDF, relative to this file")
-    water: Water = Water()
-    defaults: Defaults = Field(default_factory=Defaults)
+    water: Water = Field(Water(), description="the fluid (see `water`)")
+    defaults: Defaults = Field(
+        Defaults(),
+        description="entries merged under every link / thruster: keys `link`, `thruster`",
+    )
     links: dict[str, LinkHydro] = Field(
         default_factory=dict, description="hydrodynamics per URDF link name"
     )
     thrusters: dict[str, Thruster] = Field(
         default_factory=dict, description="thrusters by name, in numbering order"
     )
-    simulation: Simulation = Simulation()
-    initial: InitialPose = InitialPose()
+    simulation: Simulation = Field(Simulation(), description="run sampling and accuracy")
+    initial: InitialPose = Field(InitialPose(), description="start pose of a run (at rest)")
     profiles: str = Field(
         "profiles", description="folder of command profiles, relative to this file"
     )

@@ -1,0 +1,96 @@
+"""Tables of every overlay and profile field (name, type, default, description with unit).
+
+``tools/make_format_doc.py`` writes them into ``docs/vehicle-format.md``; a test checks
+that the file is up to date, so the documentation cannot drift from the schema.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pydantic import BaseModel
+from pydantic_core import PydanticUndefined
+
+from urblc.schema.profile import Demand, ProfileSpec, Segment
+from urblc.schema.vehicle import (
+    InitialPose,
+    LinkHydro,
+    Motor,
+    Propeller,
+    Rotor,
+    Simulation,
+    Supply,
+    Thruster,
+    VehicleSpec,
+    Water,
+)
+
+SECTIONS: list[tuple[str, type[BaseModel]]] = [
+    ("top level of `vehicle.yaml`", VehicleSpec),
+    ("`water`", Water),
+    ("`links.<link name>` (and `defaults.link`)", LinkHydro),
+    ("`thrusters.<name>` (and `defaults.thruster`)", Thruster),
+    ("`thrusters.<name>.motor`", Motor),
+    ("`thrusters.<name>.propeller`", Propeller),
+    ("`thrusters.<name>.rotor`", Rotor),
+    ("`thrusters.<name>.supply`", Supply),
+    ("`simulation`", Simulation),
+    ("`initial`", InitialPose),
+    ("top level of a profile", ProfileSpec),
+    ("`segments[i]`", Segment),
+    ("`segments[i].demand`", Demand),
+]
+
+
+def _type_name(annotation: Any) -> str:
+    text = str(annotation)
+    for old, new in (
+        ("typing.", ""),
+        ("urblc.schema.vehicle.", ""),
+        ("urblc.schema.profile.", ""),
+        ("<class '", ""),
+        ("'>", ""),
+        ("Annotated[", ""),
+    ):
+        text = text.replace(old, new)
+    if "tuple[float, float, float]" in text:
+        return "[x, y, z]"
+    if "Literal[1, -1]" in text:
+        return "1 or -1"
+    if "float | tuple[float, float]" in text:
+        return "number or [from, to]"
+    text = text.split(", FieldInfo")[0].split(", BeforeValidator")[0]
+    return text.replace("NoneType", "null")
+
+
+def _default(field: Any) -> str:
+    if field.default is PydanticUndefined and field.default_factory is None:
+        return "required"
+    if field.default_factory is not None:
+        return "{}" if field.default_factory in (dict, list) else "see its table"
+    value = field.default
+    if isinstance(value, BaseModel):
+        return "see its table"
+    if value is None:
+        return "—"
+    if isinstance(value, tuple):
+        return "[" + ", ".join(f"{v:g}" for v in value) + "]"
+    return f"`{value}`" if isinstance(value, str) else f"{value:g}"
+
+
+def table(model: type[BaseModel]) -> str:
+    """A markdown table of ``model``'s fields."""
+    rows = ["| key | type | default | meaning [unit] |", "|---|---|---|---|"]
+    for name, field in model.model_fields.items():
+        desc = (field.description or "").replace("|", "\\|")
+        rows.append(f"| `{name}` | {_type_name(field.annotation)} | {_default(field)} | {desc} |")
+    return "\n".join(rows)
+
+
+def reference() -> str:
+    """All the tables, one section each."""
+    parts = []
+    for title, model in SECTIONS:
+        doc = (model.__doc__ or "").strip().splitlines()[0]
+        parts.append(f"### {title}\n\n{doc}\n\n{table(model)}\n")
+    return "\n".join(parts)
