@@ -108,9 +108,16 @@ def build(vehicle: Path | None, output: Path | None, as_json: bool, no_artifact:
     type=click.Path(dir_okay=False, path_type=Path),
     help="CSV to write. Default: <profile>.csv in the current folder.",
 )
-@click.option("--step", type=float, help="Integrator step [s]. Default: the vehicle's.")
+@click.option(
+    "--step", type=float, help="Largest integrator step [s] (adaptive). Default: the vehicle's."
+)
 @click.option(
     "--output-period", type=float, help="Seconds between CSV rows. Default: the vehicle's."
+)
+@click.option(
+    "--tolerance",
+    type=float,
+    help="Local error per step [m, rad, m/s]; 0 = fixed steps of --step. Default: the vehicle's.",
 )
 def run(
     vehicle: Path | None,
@@ -119,6 +126,7 @@ def run(
     output: Path | None,
     step: float | None,
     output_period: float | None,
+    tolerance: float | None,
 ) -> None:
     """Fly a vehicle through a command profile and write its trajectory as CSV.
 
@@ -135,7 +143,9 @@ def run(
     compiled = load_any_vehicle(vehicle)
     prof = find_profile(compiled, profile)
     length = duration if duration is not None else prof.duration
-    timing = Timing.for_vehicle(compiled, step=step, output_period=output_period)
+    timing = Timing.for_vehicle(
+        compiled, step=step, output_period=output_period, tolerance=tolerance
+    )
     target = output if output is not None else Path(f"{prof.name}.csv")
     if not target.parent.exists():
         raise UrblcError(f"{target}: folder {target.parent} does not exist")
@@ -157,13 +167,12 @@ def run(
 @click.option("--vehicle", "vehicle", type=click.Path(path_type=Path), help=VEHICLE_HELP)
 def profiles(vehicle: Path | None) -> None:
     """List the command profiles of a vehicle (default: the bundled BlueROV2)."""
-    from urblc.resolve import load_any_vehicle, profile_names
+    from urblc.resolve import vehicle_profiles
     from urblc.schema.profile import load_profile
 
-    compiled = load_any_vehicle(vehicle)
-    paths = profile_names(compiled)
+    name, folder, paths = vehicle_profiles(vehicle)
     if not paths:
-        click.echo(f"{compiled.name} has no profiles in {compiled.profiles_dir}")
+        click.echo(f"{name} has no profiles in {folder}")
         return
     for path in paths:
         prof = load_profile(path)

@@ -13,11 +13,7 @@ from urblc.schema.profile import LoadedProfile, load_profile
 
 def load_any_vehicle(spec: str | Path | None) -> CompiledVehicle:
     """A build artifact (``urblc build`` output) or an overlay YAML; default: the BlueROV2."""
-    path = vehicle_path() if spec is None else Path(spec)
-    if path.is_dir():
-        path = path / "vehicle.yaml"
-    if not path.exists():
-        raise UrblcError(f"{path}: vehicle file not found")
+    path = _vehicle_file(spec)
     if path.suffix == ".urblc" or zipfile.is_zipfile(path):
         from urblc.compile.artifact import load
 
@@ -25,6 +21,28 @@ def load_any_vehicle(spec: str | Path | None) -> CompiledVehicle:
     from urblc.compile.vehicle import compile_path
 
     return compile_path(path)
+
+
+def _vehicle_file(spec: str | Path | None) -> Path:
+    path = vehicle_path() if spec is None else Path(spec)
+    if path.is_dir():
+        path = path / "vehicle.yaml"
+    if not path.exists():
+        raise UrblcError(f"{path}: vehicle file not found")
+    return path
+
+
+def vehicle_profiles(spec: str | Path | None) -> tuple[str, Path, list[Path]]:
+    """(vehicle name, profile folder, profile files) without compiling an overlay."""
+    path = _vehicle_file(spec)
+    if path.suffix == ".urblc" or zipfile.is_zipfile(path):
+        vehicle = load_any_vehicle(path)
+        return vehicle.name, Path(vehicle.profiles_dir), profile_names(vehicle)
+    from urblc.schema.vehicle import load_vehicle
+
+    loaded = load_vehicle(path)
+    folder = loaded.profiles_dir
+    return loaded.spec.name, folder, sorted(folder.glob("*.yaml")) if folder.is_dir() else []
 
 
 def profile_names(vehicle: CompiledVehicle) -> list[Path]:

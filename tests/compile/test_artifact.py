@@ -275,38 +275,85 @@ def test_missing_scalar_in_header(arrays: dict[str, np.ndarray], tmp_path: Path)
         load(path)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="a header that is valid JSON but not an object (here [1, 2]) escapes as "
-    "AttributeError: 'list' object has no attribute 'get' (a traceback in the CLI)",
-)
 def test_header_not_an_object(arrays: dict[str, np.ndarray], tmp_path: Path) -> None:
     path = rewrite(tmp_path / "bad.urblc", arrays, header=np.array(json.dumps([1, 2])))
-    with pytest.raises(ArtifactError, match="urblc build artifact"):
+    with pytest.raises(
+        ArtifactError, match="^" + re.escape(f"{path}: not a urblc build artifact") + "$"
+    ):
         load(path)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="a zip/npz that is not ours (no 'header' entry) says \"corrupted urblc build "
-    "artifact ('header')\"; it was never a urblc artifact: should say 'not a urblc build "
-    "artifact'",
-)
 def test_foreign_npz_is_not_an_artifact(tmp_path: Path) -> None:
     path = tmp_path / "foreign.urblc"
     with path.open("wb") as f:
         np.savez(f, a=np.arange(3))
-    with pytest.raises(ArtifactError, match="^" + re.escape(f"{path}: not a urblc build artifact")):
+    message = f"{path}: not a urblc build artifact (no urblc header)"
+    with pytest.raises(ArtifactError, match="^" + re.escape(message) + "$"):
         load(path)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="per-thruster arrays of the wrong length (thruster_lag with 2 entries for 6 "
-    "thrusters) load without complaint; `urblc run` then dies with a ValueError traceback "
-    "(operands could not be broadcast together with shapes (2,) (6,))",
-)
 def test_inconsistent_thruster_arrays(arrays: dict[str, np.ndarray], tmp_path: Path) -> None:
     path = rewrite(tmp_path / "bad.urblc", arrays, thruster_lag=np.full(2, 0.1))
-    with pytest.raises(ArtifactError, match="corrupted urblc build artifact"):
+    message = f"{path}: corrupted urblc build artifact (thruster_lag has shape (2,))"
+    with pytest.raises(ArtifactError, match="^" + re.escape(message) + "$"):
+        load(path)
+
+
+@pytest.mark.parametrize(
+    "content",
+    [
+        pytest.param(np.random.default_rng(1).bytes(300), id="random-bytes"),
+        pytest.param(b"name: testbot\nurdf: bluerov2.urdf\n", id="yaml-text"),
+    ],
+)
+@pytest.mark.xfail(
+    strict=True,
+    reason="a file that is neither a zip nor an .npy says 'not a urblc build artifact (This "
+    "file contains pickled (object) data. If you trust the file you can load it unsafely "
+    "using the `allow_pickle=` keyword argument or `pickle.load()`.)': numpy's guess is "
+    "wrong (it is not a pickle) and the advice to unpickle is not for a CLI user; should "
+    "say it is not a zip file, as a truncated artifact does",
+)
+def test_not_a_zip_message(tmp_path: Path, content: bytes) -> None:
+    path = tmp_path / "vehicle.urblc"
+    path.write_bytes(content)
+    message = f"{path}: not a urblc build artifact (File is not a zip file)"
+    with pytest.raises(ArtifactError, match="^" + re.escape(message) + "$"):
+        load(path)
+
+
+def with_scalar(arrays: dict[str, np.ndarray], **fields) -> np.ndarray:
+    head = header(arrays)
+    head["scalars"] = {**head["scalars"], **fields}
+    return np.array(json.dumps(head, sort_keys=True))
+
+
+@pytest.mark.parametrize(
+    "changes",
+    [
+        pytest.param(lambda a: {"damping": np.zeros(2)}, id="damping-wrong-shape"),
+        pytest.param(lambda a: {"buoyancy": np.zeros(2)}, id="buoyancy-wrong-shape"),
+        pytest.param(lambda a: {"initial_position": np.zeros(2)}, id="initial-position-2"),
+        pytest.param(lambda a: {"initial_rpy": np.zeros(4)}, id="initial-rpy-4"),
+        pytest.param(lambda a: {"thruster_lag": np.array(["a"] * 6)}, id="thruster-strings"),
+        pytest.param(lambda a: {"header": with_scalar(a, step="abc")}, id="header-step-string"),
+        pytest.param(
+            lambda a: {"header": with_header(a, profiles_dir=5)}, id="header-profiles-dir-int"
+        ),
+    ],
+)
+@pytest.mark.xfail(
+    strict=True,
+    reason="load checks only the per-thruster arrays' shapes: other arrays of the wrong shape "
+    "or dtype, and header fields of the wrong type, load without complaint and `urblc run` "
+    "then dies with a traceback (ValueError: all the input arrays must have same number of "
+    "dimensions / could not broadcast ... / TypeError: '>' not supported between 'str' and "
+    "'int' / expected str, bytes or os.PathLike object, not int)",
+)
+def test_inconsistent_arrays_and_header(
+    arrays: dict[str, np.ndarray], tmp_path: Path, changes
+) -> None:
+    path = rewrite(tmp_path / "bad.urblc", arrays, **changes(arrays))
+    prefix = re.escape(f"{path}: corrupted urblc build artifact (")
+    with pytest.raises(ArtifactError, match="^" + prefix + r".*\)$"):
         load(path)

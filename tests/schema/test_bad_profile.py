@@ -373,7 +373,9 @@ CASES = [
         Bad(
             "segments:\n  - duration: 1.0\n    demand: {surge: 'half}\n",
             None,
-            re.escape("invalid YAML: while scanning a quoted scalar, found unexpected end of stream"),
+            re.escape(
+                "invalid YAML: while scanning a quoted scalar, found unexpected end of stream"
+            ),
             at="surge",
         ),
         id="unterminated-quote",
@@ -412,9 +414,7 @@ CASES = [
         ),
         id="duplicate-key",
     ),
-    pytest.param(
-        Bad("", None, re.escape("the file is empty (no YAML content)")), id="empty-file"
-    ),
+    pytest.param(Bad("", None, re.escape("the file is empty (no YAML content)")), id="empty-file"),
     pytest.param(
         Bad("# todo\n", None, re.escape("the file is empty (no YAML content)")),
         id="comments-only-file",

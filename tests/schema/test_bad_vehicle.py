@@ -141,7 +141,9 @@ LOAD_CASES = [
         Bad(
             edit("axis: [1, 0, 0]}", "axis: [1, 0, 0}"),
             None,
-            re.escape("invalid YAML: while parsing a flow sequence, expected ',' or ']', but got '}'"),
+            re.escape(
+                "invalid YAML: while parsing a flow sequence, expected ',' or ']', but got '}'"
+            ),
             at="t1:",
         ),
         id="yaml-unclosed-bracket",
@@ -223,7 +225,9 @@ LOAD_CASES = [
         Bad(
             edit("name: testbot", 'name: "testbot'),
             None,
-            re.escape("invalid YAML: while scanning a quoted scalar, found unexpected end of stream"),
+            re.escape(
+                "invalid YAML: while scanning a quoted scalar, found unexpected end of stream"
+            ),
             at="name:",
         ),
         id="yaml-unterminated-quote",
@@ -232,7 +236,9 @@ LOAD_CASES = [
         Bad(
             edit("    direction: -1", "    direction: -1\n    description: 'oops"),
             None,
-            re.escape("invalid YAML: while scanning a quoted scalar, found unexpected end of stream"),
+            re.escape(
+                "invalid YAML: while scanning a quoted scalar, found unexpected end of stream"
+            ),
             at="'oops",
         ),
         id="yaml-unterminated-quote-mid-file",
@@ -679,7 +685,9 @@ LOAD_CASES = [
         Bad(
             LATIN1,
             None,
-            re.escape(f"not UTF-8 text: byte 0xe9 at offset {LATIN1.index(0xE9)} cannot be decoded"),
+            re.escape(
+                f"not UTF-8 text: byte 0xe9 at offset {LATIN1.index(0xE9)} cannot be decoded"
+            ),
             line=2,
         ),
         id="non-utf8-bytes",
@@ -887,7 +895,9 @@ URDF_CASES = [
         BadUrdf(
             "this is not xml",
             None,
-            re.escape("not a valid URDF (XML: Start tag expected, '<' not found, line 1, column 1)"),
+            re.escape(
+                "not a valid URDF (XML: Start tag expected, '<' not found, line 1, column 1)"
+            ),
             line=1,
         ),
         id="not-xml",
@@ -985,8 +995,11 @@ URDF_CASES = [
     ),
     pytest.param(
         BadUrdf(
-            edit('<parent link="base_link"/>\n    <child link="bottom_plate"/>',
-                 '<parent link="nowhere"/>\n    <child link="bottom_plate"/>', URDF_TEXT),
+            edit(
+                '<parent link="base_link"/>\n    <child link="bottom_plate"/>',
+                '<parent link="nowhere"/>\n    <child link="bottom_plate"/>',
+                URDF_TEXT,
+            ),
             None,
             ".*bottom_plate_joint.*'nowhere'.*",
             line=line_with(URDF_TEXT, '<joint name="bottom_plate_joint"'),

@@ -94,11 +94,17 @@ class Allocation:
     curve_thrust: np.ndarray  # [len(curve_u), n]
 
     def thrust_to_command(self, thrust: np.ndarray) -> np.ndarray:
-        """Command u per thruster giving ``thrust`` [N] at steady bollard (monotone curve)."""
+        """Command u per thruster giving ``thrust`` [N] at steady bollard (monotone curve).
+
+        Interpolated in sign(F)·√|F|, in which a propeller's F ∝ u|u| is a straight line
+        (exact for the paper's model, smooth for others).
+        """
+        root = np.sign(self.curve_thrust) * np.sqrt(np.abs(self.curve_thrust))
+        wanted = np.atleast_1d(thrust)
         return np.array(
             [
-                np.interp(f, self.curve_thrust[:, j], self.curve_u)
-                for j, f in enumerate(np.atleast_1d(thrust))
+                np.interp(np.sign(f) * np.sqrt(abs(f)), root[:, j], self.curve_u)
+                for j, f in enumerate(wanted)
             ]
         )
 

@@ -1,0 +1,153 @@
+"""Thruster geometry, steady bollard states and the allocation (paper section 3.3)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import steady
+
+from urblc.compile.summary import warnings
+from urblc.compile.thrusters import steady_bollard
+
+S2 = math.sqrt(0.5)
+# Facts page positions (Gazebo models) and the paper's Figure 12 axes, FLU
+POSITIONS = [(0.14, -0.092, 0), (0.14, 0.092, 0), (-0.15, -0.092, 0), (-0.15, 0.092, 0),
+             (0, -0.109, 0.077), (0, 0.109, 0.077)]  # fmt: skip
+AXES = [(S2, S2, 0), (S2, -S2, 0), (S2, -S2, 0), (S2, S2, 0), (0, 0, 1), (0, 0, 1)]
+DIRECTIONS = [1, -1, 1, -1, -1, 1]
+
+
+def test_thruster_geometry_is_the_facts_page(bluerov2):
+    np.testing.assert_allclose(bluerov2.thruster_positions, POSITIONS, atol=1e-12)
+    np.testing.assert_allclose(bluerov2.thruster_axes, AXES, atol=1e-7)
+    assert list(bluerov2.thrusters.direction) == DIRECTIONS
+    names = [bluerov2.model.names[j] for j in range(2, bluerov2.model.njoints)]
+    assert names == [f"t{i}_rotor" for i in range(1, 7)]
+
+
+def test_steady_bollard_state_solves_the_motor_and_rotor_equations(bluerov2):
+    params = steady.bluerov2_thruster()
+    state = steady_bollard(bluerov2.thrusters, np.full(6, 0.7))
+    s = steady.rotor_speed(params, 0.7, 0.0)
+    np.testing.assert_allclose(state["speed"], s, rtol=1e-12)
+    np.testing.assert_allclose(state["thrust"], steady.thrust(params, s, 0.0), rtol=1e-12)
+    np.testing.assert_allclose(state["current"], steady.current(params, 0.7, s), rtol=1e-12)
+    # the reaction torque on the vehicle is the water's torque on the rotor: −d k_loss s
+    k_loss = params["propeller"]["k_loss"]
+    np.testing.assert_allclose(state["reaction_torque"], -np.array(DIRECTIONS) * k_loss * s)
+
+
+def test_allocation_matrix_columns_are_thrust_lines_plus_reaction_torques(bluerov2):
+    B = bluerov2.allocation.matrix
+    rated = steady_bollard(bluerov2.thrusters, np.ones(6))
+    for j in range(6):
+        d = np.array(AXES[j]) / np.linalg.norm(AXES[j])
+        r = np.array(POSITIONS[j]) - bluerov2.cg
+        c = rated["reaction_torque"][j] / rated["thrust"][j]
+        np.testing.assert_allclose(B[:3, j], d, atol=1e-7)
+        np.testing.assert_allclose(B[3:, j], np.cross(r, d) + c * d, atol=1e-7)
+    assert bluerov2.allocation.rank == 6
+    assert bluerov2.allocation.condition == pytest.approx(np.linalg.cond(B), rel=1e-9)
+
+
+def test_allocation_matches_the_steady_wrench_of_the_propeller_model(bluerov2):
+    """B f (linearised at full command) equals the wrench the thrusters really make there."""
+    from urblc.runtime.propeller import PropellerModel
+
+    prop = PropellerModel(bluerov2.thrusters, bluerov2.thruster_axes, bluerov2.thruster_positions)
+    rated = steady_bollard(bluerov2.thrusters, np.ones(6))
+    # [thrust; direction·τ_load] with, at bollard, direction·τ_load = the reaction torque
+    wrench_origin = prop.Bt @ np.r_[rated["thrust"], rated["reaction_torque"]]
+    # move from the root origin to the CG: torque_G = torque_O − r_G × force
+    force = wrench_origin[:3]
+    torque_g = wrench_origin[3:] - np.cross(bluerov2.cg, force)
+    np.testing.assert_allclose(
+        bluerov2.allocation.matrix @ rated["thrust"], np.r_[force, torque_g], atol=1e-9
+    )
+
+
+@pytest.mark.parametrize("axis", range(6))
+def test_a_pure_demand_gives_a_pure_wrench_at_bollard(bluerov2, axis):
+    alloc = bluerov2.allocation
+    demand = np.zeros(6)
+    demand[axis] = 0.5
+    u = alloc.demand_to_command(demand)
+    thrust = steady_bollard(bluerov2.thrusters, u)["thrust"]
+    expected = np.zeros(6)
+    expected[axis] = 0.5 * alloc.wrench_max[axis]
+    np.testing.assert_allclose(alloc.matrix @ thrust, expected, atol=1e-6 * alloc.wrench_max.max())
+
+
+def test_demand_1_uses_some_thruster_fully_and_saturation_keeps_the_direction(bluerov2):
+    alloc = bluerov2.allocation
+    for axis in range(6):
+        demand = np.zeros(6)
+        demand[axis] = 1.0
+        assert np.abs(alloc.demand_to_command(demand)).max() == pytest.approx(1.0, abs=1e-6)
+    demand = np.array([1.0, 1.0, 1.0, 0.0, 0.0, 1.0])  # far beyond what the thrusters can do
+    u = alloc.demand_to_command(demand)
+    assert np.abs(u).max() == pytest.approx(1.0, abs=1e-6)
+    wrench = alloc.matrix @ steady_bollard(bluerov2.thrusters, u)["thrust"]
+    wanted = alloc.wrench_max * demand
+    scale = wrench @ wanted / (wanted @ wanted)
+    assert 0 < scale < 1
+    np.testing.assert_allclose(wrench, scale * wanted, atol=1e-6 * np.abs(wanted).max())
+
+
+def test_a_vehicle_with_two_thrusters_warns_and_ignores_what_it_cannot_do(tmp_path):
+    from builders import box_inertia, joint_xml, link_xml, write_vehicle
+
+    from urblc.compile.vehicle import compile_path
+
+    urdf = (
+        '<robot name="two"><link name="base_link"/>'
+        + link_xml("hull", 5.0, box_inertia(5.0, 0.5, 0.3, 0.2))
+        + joint_xml("hull_joint", "base_link", "hull")
+        + "</robot>"
+    )
+    overlay = {
+        "defaults": {"thruster": steady.bluerov2_thruster()},
+        "links": {"hull": {"density": 1000.0, "center_of_buoyancy": [0, 0, 0.02]}},
+        "thrusters": {
+            "port": {"link": "hull", "position": [-0.25, 0.1, 0.0], "axis": [1, 0, 0]},
+            "starboard": {"link": "hull", "position": [-0.25, -0.1, 0.0], "axis": [1, 0, 0]},
+        },
+    }
+    vehicle = compile_path(write_vehicle(tmp_path, urdf, overlay, "two"))
+    alloc = vehicle.allocation
+    assert alloc.rank == 2
+    found = warnings(vehicle)
+    assert "allocation matrix B has rank 2 < 6 (rank-deficient)" in found
+    for axis in ("sway", "heave", "roll", "pitch"):
+        assert f"{axis} is not controllable by the thrusters: {axis} demands are ignored" in found
+    assert alloc.wrench_max[1] == 0.0
+    np.testing.assert_allclose(alloc.demand_to_command(np.array([0, 1.0, 0, 0, 0, 0])), 0.0)
+    u = alloc.demand_to_command(np.array([0.5, 0, 0, 0, 0, 0]))
+    assert u[0] == pytest.approx(u[1]) and u[0] > 0
+
+
+def test_summary_warns_about_an_unstable_or_unmodelled_vehicle(tmp_path):
+    from builders import box_inertia, joint_xml, link_xml, write_vehicle
+
+    from urblc.compile.vehicle import compile_path
+
+    urdf = (
+        '<robot name="bad"><link name="base_link"/>'
+        + link_xml("hull", 5.0, box_inertia(5.0, 0.5, 0.3, 0.2))
+        + joint_xml("hull_joint", "base_link", "hull")
+        + link_xml("weight", 1.0, (1e-3, 1e-3, 1e-3))
+        + joint_xml("weight_joint", "base_link", "weight", (0, 0, 0.1))
+        + "</robot>"
+    )
+    overlay = {"links": {"hull": {"density": 800.0, "center_of_buoyancy": [0, 0, -0.05]}}}
+    vehicle = compile_path(write_vehicle(tmp_path, urdf, overlay, "bad"))
+    found = warnings(vehicle)
+    assert "link 'weight' has mass but no hydrodynamics entry: no buoyancy, no drag" in found
+    bg = (vehicle.cg[2] - vehicle.cb[2]) * 1000
+    assert (
+        f"centre of buoyancy is {bg:.1f} mm BELOW the centre of gravity: unstable in roll and pitch"
+        in found
+    )
+    assert "no thrusters: the vehicle can only drift" in found
