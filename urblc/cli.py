@@ -7,6 +7,7 @@ status 1; click's own usage errors exit with 2.
 from __future__ import annotations
 
 import json
+import math
 import sys
 import time
 from pathlib import Path
@@ -140,6 +141,8 @@ def run(
     from urblc.runtime.recorder import write_csv
     from urblc.runtime.simulate import Timing, simulate
 
+    if duration is not None and not (duration > 0 and math.isfinite(duration)):
+        raise UrblcError(f"duration must be a positive number of seconds, got {duration}")
     compiled = load_any_vehicle(vehicle)
     prof = find_profile(compiled, profile)
     length = duration if duration is not None else prof.duration

@@ -70,11 +70,45 @@ def save(vehicle: CompiledVehicle, path: Path) -> None:
         np.savez(out, **cast(dict[str, Any], arrays))
 
 
+def _check_arrays(arrays: dict[str, np.ndarray], header: dict) -> None:
+    """Every array has the shape and kind ``save`` writes; header fields have their types."""
+    n = len(header["thruster_names"])
+    links = len(header["link_names"])
+    shapes = {
+        "damping": (6, 6),
+        "buoyancy": (6, 3),
+        "cg": (3,),
+        "thruster_axes": (n, 3),
+        "thruster_positions": (n, 3),
+        "initial_position": (3,),
+        "initial_rpy": (3,),
+        "link_table": (links, 10),
+        **{f"thruster_{name}": (n,) for name in ThrusterParams.FIELDS},
+    }
+    for name, shape in shapes.items():
+        array = arrays[name]
+        if array.shape != shape or array.dtype.kind not in "fi":
+            raise ValueError(f"{name} is {array.dtype} {array.shape}, expected numbers {shape}")
+        if not np.all(np.isfinite(array)):
+            raise ValueError(f"{name} has non-finite values")
+    for key, value in header["scalars"].items():
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ValueError(f"header scalar {key} is {value!r}, expected a number")
+    for key in ("name", "description", "source", "profiles_dir"):
+        if not isinstance(header[key], str):
+            raise ValueError(f"header {key} is {header[key]!r}, expected text")
+    for key in ("thruster_names", "link_names", "unmodelled_links"):
+        if not all(isinstance(item, str) for item in header[key]):
+            raise ValueError(f"header {key} must be a list of names")
+
+
 def load(path: Path) -> CompiledVehicle:
     """Read an artifact written by ``save``; any problem is one ``ArtifactError`` line."""
     import pinocchio as pin
 
     path = Path(path)
+    if path.exists() and not zipfile.is_zipfile(path):
+        raise ArtifactError(f"{path}: not a urblc build artifact (not a zip/.npz file)")
     try:
         with np.load(path, allow_pickle=False) as npz:
             arrays = {key: npz[key] for key in npz.files}
@@ -104,13 +138,7 @@ def load(path: Path) -> CompiledVehicle:
         thrusters = ThrusterParams(
             **{name: arrays[f"thruster_{name}"] for name in ThrusterParams.FIELDS}
         )
-        n = len(header["thruster_names"])
-        for name in ThrusterParams.FIELDS:
-            if getattr(thrusters, name).shape != (n,):
-                raise ValueError(f"thruster_{name} has shape {getattr(thrusters, name).shape}")
-        for name in ("thruster_axes", "thruster_positions"):
-            if arrays[name].shape != (n, 3):
-                raise ValueError(f"{name} has shape {arrays[name].shape}")
+        _check_arrays(arrays, header)
         return CompiledVehicle(
             name=header["name"],
             description=header["description"],

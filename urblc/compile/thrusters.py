@@ -111,6 +111,8 @@ class Allocation:
     def demand_to_command(self, demand: np.ndarray) -> np.ndarray:
         """Normalised 6-DOF demand -> commands u, saturated keeping the wrench direction."""
         thrust = self.inverse @ (self.wrench_max * demand)
+        # round-off of B⁺ (~1e-16 N) must not become a command (√ of it would be ~1e-8)
+        thrust[np.abs(thrust) < 1e-9 * max(1.0, float(self.thrust_max.max(initial=0.0)))] = 0.0
         scale = 1.0
         for j, f in enumerate(thrust):
             limit = self.thrust_max[j] if f > 0 else -self.thrust_min[j]

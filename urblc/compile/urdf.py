@@ -51,8 +51,12 @@ def read_urdf(path: Path) -> UrdfInfo:
         raise SpecError(path, None, f"not a valid URDF (XML: {err.msg})", line) from None
     if root.tag != "robot":
         raise SpecError(
-            path, None, f"not a valid URDF (root element <{root.tag}>, expected <robot>)", 1
+            path,
+            None,
+            f"not a valid URDF (root element <{root.tag}>, expected <robot>)",
+            root.sourceline,
         )
+    _check_structure(path, root)
     log = logging.getLogger("yourdfpy")
     level = log.level
     log.setLevel(logging.CRITICAL)  # it logs parse problems itself; we report them once
@@ -92,6 +96,50 @@ def read_urdf(path: Path) -> UrdfInfo:
             origin = np.eye(4) if link.inertial.origin is None else link.inertial.origin
             links[link.name] = LinkInertial(float(link.inertial.mass), np.array(origin[:3, 3]))
     return UrdfInfo(path, text, robot.name, roots[0], links)
+
+
+def _check_structure(path: Path, root) -> None:
+    """What yourdfpy and urdfdom report badly (or on stderr): names, links, masses."""
+    links: dict[str, int] = {}
+    for link in root.iter("link"):
+        name = link.get("name")
+        if not name:
+            raise SpecError(path, None, "not a valid URDF (a <link> has no name)", link.sourceline)
+        if name in links:
+            raise SpecError(
+                path,
+                f"link {name}",
+                f"defined twice (lines {links[name]} and {link.sourceline})",
+                link.sourceline,
+            )
+        links[name] = link.sourceline
+        mass = link.find("inertial/mass")
+        if mass is not None:
+            try:
+                value = float(mass.get("value", "nan"))
+            except ValueError:
+                value = float("nan")
+            if not value >= 0 or value == float("inf"):
+                raise SpecError(
+                    path,
+                    f"link {name}",
+                    f"mass must be a non-negative number of kg, got {mass.get('value')!r}",
+                    mass.sourceline,
+                )
+    for joint in root.iter("joint"):
+        name = joint.get("name") or "<unnamed>"
+        for end in ("parent", "child"):
+            element = joint.find(end)
+            target = element.get("link") if element is not None else None
+            if not target:
+                raise SpecError(path, f"joint {name}", f"has no <{end} link=...>", joint.sourceline)
+            if target not in links:
+                raise SpecError(
+                    path,
+                    f"joint {name}",
+                    f"{end} link '{target}' is not defined; links are: {', '.join(links)}",
+                    element.sourceline,
+                )
 
 
 def build_model(info: UrdfInfo, gravity: float):  # -> pin.Model

@@ -23,7 +23,7 @@ import numpy as np
 from pydantic import BeforeValidator, Field, model_validator
 
 from urblc.errors import SpecError
-from urblc.schema.base import Frozen
+from urblc.schema.base import Frozen, Positive
 from urblc.schema.yamlio import LineMap, load_yaml, validate
 
 AXES = ("surge", "sway", "heave", "roll", "pitch", "yaw")
@@ -37,7 +37,7 @@ def _unit(value: Any, what: str = "") -> float:
             value = float(value)
         except ValueError:
             raise ValueError(
-                "Input should be a valid number, unable to parse string as a number"
+                f"Input should be a valid number, unable to parse string as a number{what}"
             ) from None
     if not isinstance(value, int | float) or value != value:
         raise ValueError(f"Input should be a valid number{what}")
@@ -74,7 +74,7 @@ class Demand(Frozen):
 class Segment(Frozen):
     """A time slice with constant or linearly ramped commands."""
 
-    duration: float = Field(gt=0, allow_inf_nan=False, description="length of the segment [s]")
+    duration: Positive = Field(description="length of the segment [s]")
     demand: Demand | None = Field(None, description="6-DOF demand, through the allocation")
     thrusters: dict[str, Value] | None = Field(
         None, description="per-thruster commands u ∈ [−1, 1] by thruster name (others 0)"
@@ -91,8 +91,8 @@ class ProfileSpec(Frozen):
     """A whole profile file."""
 
     description: str = Field("", description="free text")
-    duration: float | None = Field(
-        None, gt=0, allow_inf_nan=False, description="default run length [s]; default: the segments"
+    duration: Positive | None = Field(
+        None, description="default run length [s]; default: the segments"
     )
     segments: list[Segment] = Field(min_length=1, description="segments in time order")
 

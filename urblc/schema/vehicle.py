@@ -15,7 +15,7 @@ from typing import Annotated, Any, Literal
 from pydantic import BeforeValidator, Field, field_validator, model_validator
 
 from urblc.errors import SpecError
-from urblc.schema.base import Frozen
+from urblc.schema.base import Frozen, NonNegative, Number, Positive
 from urblc.schema.yamlio import KeyPath, LineMap, load_yaml, validate
 
 
@@ -35,8 +35,6 @@ def _plus_minus_one(value: Any) -> Any:
 
 
 Vec3 = Annotated[tuple[float, float, float], BeforeValidator(_three_numbers)]
-Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
-NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 
 
 class Water(Frozen):
@@ -90,7 +88,7 @@ class Propeller(Frozen):
     k_m: NonNegative = Field(description="thrust constant k_m [kg]")
     k_r: Positive = Field(description="rotor speed to axial speed ratio k_r [m/rad]")
     k_loss: NonNegative = Field(description="rotational loss coefficient k_loss [N·m·s/rad]")
-    efficiency: float = Field(gt=0, le=1, description="power-balance efficiency η [1]")
+    efficiency: Number = Field(gt=0, le=1, description="power-balance efficiency η [1]")
 
 
 class Rotor(Frozen):

@@ -59,8 +59,16 @@ class _LineLoader(yaml.SafeLoader):
 _COLLECTION_TAGS = {"tag:yaml.org,2002:map", "tag:yaml.org,2002:seq"}
 
 
-def _construct_tree(loader: _LineLoader, node: yaml.Node, loc: KeyPath, lines: dict) -> Any:
+def _construct_tree(
+    loader: _LineLoader, node: yaml.Node, loc: KeyPath, lines: dict, active: frozenset = frozenset()
+) -> Any:
     lines.setdefault(loc, node.start_mark.line + 1)
+    if id(node) in active:
+        raise SpecError(
+            loader.name, dotted(loc), "a YAML alias refers to itself", node.start_mark.line + 1
+        )
+    if isinstance(node, yaml.MappingNode | yaml.SequenceNode):
+        active = active | {id(node)}
     if isinstance(node, yaml.MappingNode | yaml.SequenceNode) and node.tag not in _COLLECTION_TAGS:
         raise SpecError(
             loader.name,
@@ -89,11 +97,12 @@ def _construct_tree(loader: _LineLoader, node: yaml.Node, loc: KeyPath, lines: d
                     key_node.start_mark.line + 1,
                 )
             lines[(*loc, skey)] = key_node.start_mark.line + 1
-            out[skey] = _construct_tree(loader, value_node, (*loc, skey), lines)
+            out[skey] = _construct_tree(loader, value_node, (*loc, skey), lines, active)
         return out
     if isinstance(node, yaml.SequenceNode):
         return [
-            _construct_tree(loader, item, (*loc, i), lines) for i, item in enumerate(node.value)
+            _construct_tree(loader, item, (*loc, i), lines, active)
+            for i, item in enumerate(node.value)
         ]
     return loader.construct_object(node, deep=True)
 
@@ -103,7 +112,10 @@ def load_yaml(path: Path) -> tuple[Any, LineMap]:
     path = Path(path)
     text = read_text(path)
     lines: dict[KeyPath, int] = {}
-    loader = _LineLoader(text)
+    try:
+        loader = _LineLoader(text)
+    except yaml.reader.ReaderError as err:
+        raise _reader_error(path, text, err) from None
     loader.name = str(path)
     try:
         node = loader.get_single_node()
@@ -112,18 +124,30 @@ def load_yaml(path: Path) -> tuple[Any, LineMap]:
         data = _construct_tree(loader, node, (), lines)
     except yaml.MarkedYAMLError as err:
         mark = err.problem_mark or err.context_mark
-        if err.context_mark is not None and "end of stream" in (err.problem or ""):
-            mark = err.context_mark  # e.g. an unclosed quote: point where it opens
+        problem_text = err.problem or ""
+        if err.context_mark is not None and (
+            "end of stream" in problem_text or "stream end" in problem_text
+        ):
+            mark = err.context_mark  # e.g. an unclosed quote or bracket: where it opens
         line = mark.line + 1 if mark is not None else None
         problem = err.problem or "invalid YAML"
         if err.context:
             problem = f"{err.context}, {problem}"
         raise SpecError(path, None, f"invalid YAML: {problem}", line) from None
+    except yaml.reader.ReaderError as err:
+        raise _reader_error(path, text, err) from None
     except yaml.YAMLError as err:
-        raise SpecError(path, None, f"invalid YAML: {err}") from None
+        detail = " ".join(str(err).split())
+        raise SpecError(path, None, f"invalid YAML: {detail}") from None
     finally:
         loader.dispose()
     return data, LineMap(path, lines)
+
+
+def _reader_error(path: Path, text: str, err: yaml.reader.ReaderError) -> SpecError:
+    line = text[: err.position].count("\n") + 1
+    char = err.character if isinstance(err.character, str) else chr(err.character)
+    return SpecError(path, None, f"invalid YAML: control character {char!r} is not allowed", line)
 
 
 def read_text(path: Path) -> str:
