@@ -39,3 +39,11 @@ class ArtifactError(UrblcError):
 
 class SimulationError(UrblcError):
     """The simulation cannot proceed (diverged, bad options)."""
+
+
+class ProtocolError(UrblcError):
+    """A frame on a control link is malformed, oversized or of an unknown kind."""
+
+    def __init__(self, message: str, offset: int | None = None) -> None:
+        self.offset = offset
+        super().__init__(message if offset is None else f"byte {offset}: {message}")

@@ -18,10 +18,14 @@ from urblc.schema.profile import LoadedProfile
 class CommandSource(Protocol):
     """Anything that can say what the thrusters should do at time t [s].
 
-    A source that knows its future may also have ``held_until(k, period) -> int``: the
-    first control period after period k whose command differs; the integrator then takes
-    steps longer than a control period where nothing changes. Without it (a live
-    controller), every control period is a fresh sample.
+    Optional methods the run loop uses when present:
+
+    - ``held_until(k, period) -> int``: the first control period after period k whose
+      command differs; the integrator then strides over periods where nothing changes.
+      Without it (a live controller), every control period is a fresh sample.
+    - ``observe(t, q, y, thrust)``: called at the end of every sampled interval with the
+      state reached at time t (Pinocchio q, the integrator's y, thrust per thruster [N]),
+      e.g. to send it back to a live controller.
     """
 
     def command(self, t: float) -> np.ndarray:

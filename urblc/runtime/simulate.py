@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -149,8 +150,13 @@ def simulate(
     system: System | None = None,
     position: np.ndarray | None = None,
     rpy: np.ndarray | None = None,
+    realtime: float | None = None,
 ) -> Trajectory:
-    """Fly ``vehicle`` for ``duration`` seconds from rest at its initial pose."""
+    """Fly ``vehicle`` for ``duration`` seconds from rest at its initial pose.
+
+    ``realtime``: pace the run to the wall clock, ``realtime`` simulated seconds per wall
+    second (1.0 = real time), as a live controller needs.
+    """
     timing = timing or Timing.for_vehicle(vehicle)
     if not (duration > 0 and math.isfinite(duration)):
         raise SimulationError(f"duration must be a positive number of seconds, got {duration}")
@@ -170,6 +176,10 @@ def simulate(
     us = np.zeros((rows, system.n))
     integrator = _Integrator(system, timing)
     held = getattr(source, "held_until", None)
+    observe = getattr(source, "observe", None)
+    if realtime is not None and not (realtime > 0 and math.isfinite(realtime)):
+        raise SimulationError(f"the real-time factor must be a positive number, got {realtime}")
+    wall_start = time.monotonic()
     qs[0], ys[0] = q, y
     row, k = 1, 0
     u = source.command(0.0)
@@ -190,6 +200,12 @@ def simulate(
             raise SimulationError(
                 f"the simulation diverged before t = {end * period:.3f} s; try a smaller step"
             )
+        if observe is not None:
+            observe(end * period, q, y, system.thruster_outputs(y)["thrust"])
+        if realtime is not None:
+            lag = wall_start + end * period / realtime - time.monotonic()
+            if lag > 0:
+                time.sleep(lag)
         if end < periods and row_periods[row - 1] == end:
             us[row - 1] = source.command(end * period)  # a row shows the command from then on
         k = end

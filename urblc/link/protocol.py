@@ -1,0 +1,238 @@
+"""The urblc control-link wire protocol, version 1 (stdlib only: the ROS bridge shares it).
+
+Transport: TCP, loopback by default. Framing: one UTF-8 JSON object per line, ended by
+``\\n``, at most ``MAX_FRAME`` bytes including the newline. Each side first sends a hello:
+
+    {"urblc": 1, "hello": "simulator", "vehicle": "bluerov2", "thrusters": ["t1", ...],
+     "control_period": 0.02}
+    {"urblc": 1, "hello": "controller", "name": "ros_bridge"}
+
+Controller -> simulator, whenever it likes (the simulator samples the latest once per
+control period):
+
+    {"cmd": "thrusters", "u": [u1, ..., un]}        per-thruster commands in [-1, 1]
+    {"cmd": "demand", "demand": [surge, sway, heave, roll, pitch, yaw]}   each in [-1, 1]
+    {"cmd": "joy", "axes": [...], "buttons": [...]}  raw sensor_msgs/Joy, mapped by the
+                                                     vehicle's joystick section
+    optional in each: "seq": an integer the state frames echo back
+
+Simulator -> controller, once per control period:
+
+    {"state": t, "position": [x, y, z], "orientation": [qx, qy, qz, qw],
+     "linear": [u, v, w], "angular": [p, q, r], "thrust": [F1, ..., Fn], "seq": s}
+
+position/orientation: the body in the world (ENU); linear/angular: body-frame (FLU)
+twist; thrust [N]; seq: the last command applied (null before any). docs/protocol.md
+describes time-outs and what happens on disconnect.
+
+Also here: the original URBL library's ``modelica_bridge`` wire format (one short TCP
+exchange per sample, ASCII comma-separated values), so that a ROS setup built for the
+paper's Modelica model can drive urblc unchanged.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from urblc.errors import ProtocolError
+
+VERSION = 1
+MAX_FRAME = 4096  # bytes, newline included
+COMMAND_KINDS = ("thrusters", "demand", "joy")
+MAX_JOY = 64  # axes or buttons in a joy frame
+
+
+def encode(frame: dict[str, Any]) -> bytes:
+    """One frame on the wire; refuses frames that would exceed ``MAX_FRAME``."""
+    data = json.dumps(frame, separators=(",", ":"), allow_nan=False).encode("utf-8") + b"\n"
+    if len(data) > MAX_FRAME:
+        raise ProtocolError(f"frame of {len(data)} bytes exceeds the {MAX_FRAME}-byte limit")
+    return data
+
+
+def hello_simulator(vehicle: str, thrusters: list[str], control_period: float) -> dict[str, Any]:
+    """The simulator's first frame."""
+    return {
+        "urblc": VERSION,
+        "hello": "simulator",
+        "vehicle": vehicle,
+        "thrusters": thrusters,
+        "control_period": control_period,
+    }
+
+
+def hello_controller(name: str) -> dict[str, Any]:
+    """A controller's first frame."""
+    return {"urblc": VERSION, "hello": "controller", "name": name}
+
+
+class FrameReader:
+    """Splits a byte stream into frames; bad frames become ``ProtocolError`` items.
+
+    ``feed`` returns, in order, each complete frame as a dict or, for a frame that cannot
+    be used, the ``ProtocolError`` saying why (with its byte offset in the stream). An
+    oversized frame is skipped up to its newline. The stream stays usable either way.
+    """
+
+    def __init__(self, limit: int = MAX_FRAME) -> None:
+        self.limit = limit
+        self._buffer = bytearray()
+        self._offset = 0  # stream offset of the buffer's first byte
+        self._skipping = False
+
+    def feed(self, data: bytes) -> list[dict[str, Any] | ProtocolError]:
+        """Add bytes; return what became complete."""
+        out: list[dict[str, Any] | ProtocolError] = []
+        self._buffer += data
+        while True:
+            end = self._buffer.find(b"\n")
+            if end < 0:
+                if len(self._buffer) >= self.limit and not self._skipping:
+                    out.append(
+                        ProtocolError(
+                            f"frame longer than {self.limit} bytes; skipped to its end",
+                            self._offset,
+                        )
+                    )
+                    self._skipping = True
+                if self._skipping:  # drop what we hold of the oversized frame
+                    self._offset += len(self._buffer)
+                    self._buffer.clear()
+                return out
+            line = bytes(self._buffer[:end])
+            start = self._offset
+            del self._buffer[: end + 1]
+            self._offset += end + 1
+            if self._skipping:
+                self._skipping = False
+                continue
+            if len(line) + 1 > self.limit:
+                out.append(ProtocolError(f"frame longer than {self.limit} bytes", start))
+                continue
+            if not line.strip():
+                continue
+            out.append(_decode(line, start))
+
+    @property
+    def pending(self) -> int:
+        """Bytes of an unfinished frame held (a truncated frame at disconnect)."""
+        return 0 if self._skipping else len(self._buffer)
+
+
+def _decode(line: bytes, offset: int) -> dict[str, Any] | ProtocolError:
+    try:
+        frame = json.loads(line.decode("utf-8"))
+    except UnicodeDecodeError:
+        return ProtocolError("frame is not UTF-8", offset)
+    except json.JSONDecodeError as err:
+        return ProtocolError(f"frame is not JSON ({err.msg} at column {err.colno})", offset)
+    if not isinstance(frame, dict):
+        return ProtocolError("frame is not a JSON object", offset)
+    return frame
+
+
+@dataclass(frozen=True)
+class Command:
+    """A validated command frame."""
+
+    kind: str  # "thrusters" | "demand" | "joy"
+    values: tuple[float, ...]  # u, demand, or joy axes
+    buttons: tuple[int, ...] = ()
+    seq: int | None = None
+
+
+def _numbers(value: Any, key: str, count: int | None, bound: float | None) -> tuple[float, ...]:
+    if not isinstance(value, list):
+        raise ProtocolError(f"'{key}' must be a list of numbers")
+    if count is not None and len(value) != count:
+        raise ProtocolError(f"'{key}' must have {count} values, got {len(value)}")
+    out = []
+    for item in value:
+        if isinstance(item, bool) or not isinstance(item, int | float) or not math.isfinite(item):
+            raise ProtocolError(f"'{key}' must hold finite numbers, got {item!r}")
+        if bound is not None and abs(item) > bound:
+            raise ProtocolError(
+                f"'{key}' values must be within [-{bound:g}, {bound:g}], got {item}"
+            )
+        out.append(float(item))
+    return tuple(out)
+
+
+def parse_command(frame: dict[str, Any], thrusters: int) -> Command:
+    """Validate a controller's command frame for a vehicle with ``thrusters`` thrusters."""
+    kind = frame.get("cmd")
+    if kind not in COMMAND_KINDS:
+        raise ProtocolError(f"unknown command {kind!r}; commands are: {', '.join(COMMAND_KINDS)}")
+    seq = frame.get("seq")
+    if seq is not None and (isinstance(seq, bool) or not isinstance(seq, int)):
+        raise ProtocolError(f"'seq' must be an integer, got {seq!r}")
+    if kind == "thrusters":
+        return Command(kind, _numbers(frame.get("u"), "u", thrusters, 1.0), seq=seq)
+    if kind == "demand":
+        return Command(kind, _numbers(frame.get("demand"), "demand", 6, 1.0), seq=seq)
+    axes = _numbers(frame.get("axes"), "axes", None, 1.0)
+    buttons = frame.get("buttons", [])
+    if not isinstance(buttons, list) or not all(
+        isinstance(b, int) and not isinstance(b, bool) for b in buttons
+    ):
+        raise ProtocolError("'buttons' must be a list of integers")
+    if len(axes) > MAX_JOY or len(buttons) > MAX_JOY:
+        raise ProtocolError(f"a joy frame has at most {MAX_JOY} axes and {MAX_JOY} buttons")
+    return Command(kind, axes, tuple(buttons), seq)
+
+
+def state_frame(
+    t: float,
+    position: list[float],
+    orientation: list[float],
+    linear: list[float],
+    angular: list[float],
+    thrust: list[float],
+    seq: int | None,
+) -> dict[str, Any]:
+    """The simulator's per-period report (plain lists of floats)."""
+    return {
+        "state": round(t, 9),
+        "position": position,
+        "orientation": orientation,
+        "linear": linear,
+        "angular": angular,
+        "thrust": thrust,
+        "seq": seq,
+    }
+
+
+# --- the original library's modelica_bridge format ---------------------------------------
+
+MODELICA_MAX = 1024  # bytes per message, both ways
+MODELICA_REPLY_VALUES = 8  # the node always answers with 8 values
+
+
+def modelica_feedback(values: list[float]) -> bytes:
+    """``N,v1,...,vN`` and a NUL, sent in one ``send()`` (the node reads once, unterminated)."""
+    text = ",".join([str(len(values)), *(f"{v:.6f}" for v in values)])
+    data = text.encode("ascii") + b"\0"
+    if len(data) > MODELICA_MAX:
+        raise ProtocolError(f"modelica feedback of {len(data)} bytes exceeds {MODELICA_MAX}")
+    return data
+
+
+def parse_modelica_reply(data: bytes) -> tuple[float, ...]:
+    """The node's ``%f,`` tokens (trailing comma, no newline) as floats."""
+    try:
+        text = data.split(b"\0", 1)[0].decode("ascii")
+    except UnicodeDecodeError:
+        raise ProtocolError("modelica reply is not ASCII") from None
+    tokens = [tok for tok in text.strip().split(",") if tok.strip()]
+    if not tokens:
+        raise ProtocolError("empty modelica reply")
+    try:
+        values = tuple(float(tok) for tok in tokens)
+    except ValueError:
+        raise ProtocolError(f"modelica reply has a non-number: {text[:60]!r}") from None
+    if not all(math.isfinite(v) for v in values):
+        raise ProtocolError("modelica reply has a non-finite value")
+    return values
