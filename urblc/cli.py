@@ -167,6 +167,22 @@ def run(
 
 
 @main.command()
+@click.argument("csv_file", type=click.Path(dir_okay=False, path_type=Path))
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(dir_okay=False, path_type=Path),
+    help="Image to write, .png or .svg. Default: the CSV's name with .png.",
+)
+def plot(csv_file: Path, output: Path | None) -> None:
+    """Plot a run's CSV: position, attitude, body velocities, thruster commands and thrusts."""
+    from urblc.runtime.plot import plot_csv
+
+    target = plot_csv(csv_file, output if output is not None else csv_file.with_suffix(".png"))
+    click.echo(f"wrote {target}")
+
+
+@main.command()
 @click.option("--vehicle", "vehicle", type=click.Path(path_type=Path), help=VEHICLE_HELP)
 def profiles(vehicle: Path | None) -> None:
     """List the command profiles of a vehicle (default: the bundled BlueROV2)."""
