@@ -14,6 +14,7 @@ import inspect
 import json
 import logging
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -130,7 +131,16 @@ def test_group_help(flag: str) -> None:
         pytest.param("build", ["--output", "-o", "--json", "--no-artifact", "VEHICLE"], id="build"),
         pytest.param(
             "run",
-            ["--vehicle", "--profile", "--duration", "--output", "-o", "--step", "--output-period"],
+            [
+                "--vehicle",
+                "--profile",
+                "--duration",
+                "--output",
+                "-o",
+                "--step",
+                "--output-period",
+                "--tolerance",
+            ],
             id="run",
         ),
         pytest.param("profiles", ["--vehicle"], id="profiles"),
@@ -400,21 +410,19 @@ def test_corrupt_artifact_is_one_line(artifact: Path, tmp_path: Path, out: Path,
 @pytest.mark.parametrize(
     ("make", "detail"),
     [
-        # the detail of random bytes is numpy's pickle refusal: see test_artifact.py
-        pytest.param(CORRUPT[0].values[0], None, id="random-bytes"),
+        pytest.param(CORRUPT[0].values[0], "(not a zip/.npz file)", id="random-bytes"),
         pytest.param(CORRUPT[1].values[0], "(no urblc header)", id="foreign-zip"),
-        pytest.param(CORRUPT[2].values[0], "(File is not a zip file)", id="truncated"),
+        pytest.param(CORRUPT[2].values[0], "(not a zip/.npz file)", id="truncated"),
     ],
 )
 def test_corrupt_artifact_message(
-    artifact: Path, tmp_path: Path, out: Path, make, detail: str | None
+    artifact: Path, tmp_path: Path, out: Path, make, detail: str
 ) -> None:
     """A ``.urblc`` file is always read as an artifact, never as a YAML overlay."""
     bad = make(tmp_path, artifact)
     result = invoke("run", "--vehicle", bad, "--profile", "forward", "-o", out / "x.csv")
-    line = assert_one_line_error(result, f"urblc: error: {bad}: not a urblc build artifact (")
-    if detail is not None:
-        assert line == f"urblc: error: {bad}: not a urblc build artifact {detail}"
+    line = assert_one_line_error(result)
+    assert line == f"urblc: error: {bad}: not a urblc build artifact {detail}"
     assert files_in(out) == []
 
 
@@ -472,13 +480,6 @@ def test_output_folder_missing(artifact: Path, tmp_path: Path, command: str) -> 
             ["--duration", "-1"],
             "duration must be a positive number of seconds, got -1.0",
             id="negative-duration",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="regression in 94420f1 (faster profile sampling): traceback 'ValueError: "
-                "cannot reshape array of size 0 into shape (0,newaxis)' from ProfileSource "
-                "(np.unique over an empty command grid); cli.run builds it before simulate() "
-                "checks the duration",
-            ),
         ),
         pytest.param(
             ["--duration", "0"],
@@ -489,22 +490,17 @@ def test_output_folder_missing(artifact: Path, tmp_path: Path, command: str) -> 
             ["--duration", "nan"],
             "duration must be a positive number of seconds, got nan",
             id="nan-duration",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="traceback 'ValueError: cannot convert float NaN to integer' from "
-                "ProfileSource (commands.py): cli.run builds the command grid before "
-                "simulate() checks the duration",
-            ),
         ),
         pytest.param(
             ["--duration", "inf"],
             "duration must be a positive number of seconds, got inf",
             id="infinite-duration",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="traceback 'OverflowError: cannot convert float infinity to integer' "
-                "from ProfileSource (commands.py), before simulate() checks the duration",
-            ),
+        ),
+        pytest.param(
+            ["--tolerance", "-1"], "tolerance must be 0 or positive, got -1.0", id="negative-tol"
+        ),
+        pytest.param(
+            ["--tolerance", "nan"], "tolerance must be 0 or positive, got nan", id="nan-tolerance"
         ),
     ],
 )
@@ -515,7 +511,19 @@ def test_bad_run_options(
     result = invoke(
         "run", "--vehicle", artifact, "--profile", "forward", *options, "-o", out / "x.csv"
     )
-    assert_one_line_error(result, message.format(cp=bluerov2.control_period))
+    line = assert_one_line_error(result)
+    assert line == "urblc: error: " + message.format(cp=bluerov2.control_period)
+    assert files_in(out) == []
+
+
+@pytest.mark.parametrize("vehicle", ["nope.yaml", "nope.urblc"])
+def test_bad_duration_is_checked_before_the_vehicle(
+    tmp_path: Path, out: Path, vehicle: str
+) -> None:
+    """Nothing is read or built for a run that cannot be: the duration is checked first."""
+    args = ["--vehicle", tmp_path / vehicle, "--profile", "forward", "--duration", "-1"]
+    line = assert_one_line_error(invoke("run", *args, "-o", out / "x.csv"))
+    assert line == "urblc: error: duration must be a positive number of seconds, got -1.0"
     assert files_in(out) == []
 
 
@@ -631,26 +639,51 @@ def no_log_handlers() -> Iterator[None]:
 
 
 URDF_TEXT = URDF.read_text(encoding="utf-8")
+URDF_LINKS_IN_ORDER = ", ".join(re.findall(r'<link name="([^"]+)"', URDF_TEXT))
+URDF_END_LINE = URDF_TEXT.splitlines().index("</robot>") + 1
+PARENT_NOWHERE = URDF_TEXT.replace('<parent link="base_link"/>', '<parent link="nowhere"/>', 1)
+PARENT_NOWHERE_LINE = PARENT_NOWHERE.splitlines().index('    <parent link="nowhere"/>') + 1
+BOTTOM_PLATE_JOINT = re.search(
+    r'  <joint name="bottom_plate_joint" type="fixed">.*?</joint>\n', URDF_TEXT, re.S
+).group(0)
 
 
 @pytest.mark.parametrize(
     ("urdf", "message"),
     [
-        pytest.param(URDF_TEXT[:10000], "not a valid URDF (XML: ", id="truncated-urdf"),
+        pytest.param(
+            URDF_TEXT[:10000],
+            rf"{URDF_TEXT[:10000].count(chr(10)) + 1}: not a valid URDF \(XML: .*\)",
+            id="truncated-urdf",
+        ),
         pytest.param(
             '<?xml version="1.0"?>\n<vehicle name="x"><link name="base_link"/></vehicle>\n',
-            "not a valid URDF (root element <vehicle>, expected <robot>)",
+            re.escape("2: not a valid URDF (root element <vehicle>, expected <robot>)"),
             id="root-not-robot",
         ),
         pytest.param(
-            URDF_TEXT.replace('<parent link="base_link"/>', '<parent link="nowhere"/>', 1),
-            "Pinocchio cannot build the URDF (",
+            PARENT_NOWHERE,
+            re.escape(
+                f"{PARENT_NOWHERE_LINE}: joint bottom_plate_joint: parent link 'nowhere' is not "
+                f"defined; links are: {URDF_LINKS_IN_ORDER}"
+            ),
             id="joint-parent-not-a-link",
+        ),
+        pytest.param(
+            URDF_TEXT.replace("</robot>", BOTTOM_PLATE_JOINT + "</robot>"),
+            re.escape(
+                f"{URDF_END_LINE}: joint bottom_plate_joint: defined twice (lines "
+                f"{URDF_TEXT.splitlines().index(BOTTOM_PLATE_JOINT.splitlines()[0]) + 1} and "
+                f"{URDF_END_LINE})"
+            ),
+            id="duplicate-joint-name",
             marks=pytest.mark.xfail(
                 strict=True,
-                reason='urdfdom (C++, inside Pinocchio) prints "Error: Failed to build tree: '
-                "parent link [nowhere] of joint [bottom_plate_joint] not found. ... / at line "
-                "262 in .../model.cpp\" on fd 2 before urblc's own error line",
+                reason='urdfdom (C++, inside Pinocchio) prints "Error: joint '
+                "'bottom_plate_joint' is not unique. / at line 231 in .../model.cpp\" on fd 2 "
+                "before urblc's own line, which says only 'Pinocchio cannot build the URDF (The "
+                "XML stream does not contain a valid URDF model.)'; should be one line naming "
+                "the joint, as for a link defined twice",
             ),
         ),
     ],
@@ -669,5 +702,7 @@ def test_bad_urdf_is_one_line_on_stderr(
         result = invoke("build", vehicle, "-o", out / "b.urblc")
     native = capfd.readouterr()
     assert native.err == "" and native.out == ""
-    assert_one_line_error(result, f"{(tmp_path / 'broken.urdf').resolve()}:", message)
+    line = assert_one_line_error(result)
+    prefix = re.escape(f"urblc: error: {(tmp_path / 'broken.urdf').resolve()}:")
+    assert re.fullmatch(prefix + message, line), line
     assert files_in(out) == []

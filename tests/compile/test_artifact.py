@@ -6,6 +6,7 @@ behaviour is wrong; the reason says what happens today.
 
 from __future__ import annotations
 
+import io
 import json
 import re
 from pathlib import Path
@@ -19,6 +20,16 @@ from urblc.compile.vehicle import CompiledVehicle
 from urblc.errors import ArtifactError
 
 TIGHT = {"rtol": 0, "atol": 1e-15}
+
+
+def npy_bytes() -> bytes:
+    """A plain ``.npy`` file (what ``np.save`` writes): numpy reads it, urblc must not."""
+    buffer = io.BytesIO()
+    np.save(buffer, np.arange(3.0))
+    return buffer.getvalue()
+
+
+NPY_BYTES = npy_bytes()
 
 
 @pytest.fixture(scope="module")
@@ -294,7 +305,8 @@ def test_foreign_npz_is_not_an_artifact(tmp_path: Path) -> None:
 
 def test_inconsistent_thruster_arrays(arrays: dict[str, np.ndarray], tmp_path: Path) -> None:
     path = rewrite(tmp_path / "bad.urblc", arrays, thruster_lag=np.full(2, 0.1))
-    message = f"{path}: corrupted urblc build artifact (thruster_lag has shape (2,))"
+    detail = "thruster_lag is float64 (2,), expected numbers (6,)"
+    message = f"{path}: corrupted urblc build artifact ({detail})"
     with pytest.raises(ArtifactError, match="^" + re.escape(message) + "$"):
         load(path)
 
@@ -304,20 +316,24 @@ def test_inconsistent_thruster_arrays(arrays: dict[str, np.ndarray], tmp_path: P
     [
         pytest.param(np.random.default_rng(1).bytes(300), id="random-bytes"),
         pytest.param(b"name: testbot\nurdf: bluerov2.urdf\n", id="yaml-text"),
+        pytest.param(b"", id="empty"),
+        pytest.param(b"PK\x03\x04", id="zip-magic-only"),
+        pytest.param(NPY_BYTES, id="npy-not-npz"),
     ],
-)
-@pytest.mark.xfail(
-    strict=True,
-    reason="a file that is neither a zip nor an .npy says 'not a urblc build artifact (This "
-    "file contains pickled (object) data. If you trust the file you can load it unsafely "
-    "using the `allow_pickle=` keyword argument or `pickle.load()`.)': numpy's guess is "
-    "wrong (it is not a pickle) and the advice to unpickle is not for a CLI user; should "
-    "say it is not a zip file, as a truncated artifact does",
 )
 def test_not_a_zip_message(tmp_path: Path, content: bytes) -> None:
     path = tmp_path / "vehicle.urblc"
     path.write_bytes(content)
-    message = f"{path}: not a urblc build artifact (File is not a zip file)"
+    message = f"{path}: not a urblc build artifact (not a zip/.npz file)"
+    with pytest.raises(ArtifactError, match="^" + re.escape(message) + "$"):
+        load(path)
+
+
+def test_truncated_artifact_message(artifact: Path, tmp_path: Path) -> None:
+    data = artifact.read_bytes()
+    path = tmp_path / "cut.urblc"
+    path.write_bytes(data[: len(data) // 2])
+    message = f"{path}: not a urblc build artifact (not a zip/.npz file)"
     with pytest.raises(ArtifactError, match="^" + re.escape(message) + "$"):
         load(path)
 
@@ -329,31 +345,91 @@ def with_scalar(arrays: dict[str, np.ndarray], **fields) -> np.ndarray:
 
 
 @pytest.mark.parametrize(
-    "changes",
+    ("changes", "detail"),
     [
-        pytest.param(lambda a: {"damping": np.zeros(2)}, id="damping-wrong-shape"),
-        pytest.param(lambda a: {"buoyancy": np.zeros(2)}, id="buoyancy-wrong-shape"),
-        pytest.param(lambda a: {"initial_position": np.zeros(2)}, id="initial-position-2"),
-        pytest.param(lambda a: {"initial_rpy": np.zeros(4)}, id="initial-rpy-4"),
-        pytest.param(lambda a: {"thruster_lag": np.array(["a"] * 6)}, id="thruster-strings"),
-        pytest.param(lambda a: {"header": with_scalar(a, step="abc")}, id="header-step-string"),
         pytest.param(
-            lambda a: {"header": with_header(a, profiles_dir=5)}, id="header-profiles-dir-int"
+            lambda a: {"damping": np.zeros(2)},
+            "damping is float64 (2,), expected numbers (6, 6)",
+            id="damping-wrong-shape",
+        ),
+        pytest.param(
+            lambda a: {"buoyancy": np.zeros(2)},
+            "buoyancy is float64 (2,), expected numbers (6, 3)",
+            id="buoyancy-wrong-shape",
+        ),
+        pytest.param(
+            lambda a: {"initial_position": np.zeros(2)},
+            "initial_position is float64 (2,), expected numbers (3,)",
+            id="initial-position-2",
+        ),
+        pytest.param(
+            lambda a: {"initial_rpy": np.zeros(4)},
+            "initial_rpy is float64 (4,), expected numbers (3,)",
+            id="initial-rpy-4",
+        ),
+        pytest.param(
+            lambda a: {"thruster_lag": np.array(["a"] * 6)},
+            "thruster_lag is <U1 (6,), expected numbers (6,)",
+            id="thruster-strings",
+        ),
+        pytest.param(
+            lambda a: {"thruster_axes": np.zeros((6, 3), dtype=bool)},
+            "thruster_axes is bool (6, 3), expected numbers (6, 3)",
+            id="thruster-axes-booleans",
+        ),
+        pytest.param(
+            lambda a: {"cg": np.array([0.0, np.nan, 0.0])},
+            "cg has non-finite values",
+            id="cg-nan",
+        ),
+        pytest.param(
+            lambda a: {"damping": np.full((6, 6), np.inf)},
+            "damping has non-finite values",
+            id="damping-inf",
+        ),
+        pytest.param(
+            lambda a: {"header": with_scalar(a, step="abc")},
+            "header scalar step is 'abc', expected a number",
+            id="header-step-string",
+        ),
+        pytest.param(
+            lambda a: {"header": with_scalar(a, mass=True)},
+            "header scalar mass is True, expected a number",
+            id="header-mass-boolean",
+        ),
+        pytest.param(
+            lambda a: {"header": with_header(a, profiles_dir=5)},
+            "header profiles_dir is 5, expected text",
+            id="header-profiles-dir-int",
+        ),
+        pytest.param(
+            lambda a: {"header": with_header(a, name=None)},
+            "header name is None, expected text",
+            id="header-name-null",
+        ),
+        pytest.param(
+            lambda a: {"header": with_header(a, unmodelled_links=[1])},
+            "header unmodelled_links must be a list of names",
+            id="header-unmodelled-links-numbers",
+        ),
+        pytest.param(
+            lambda a: {"header": with_header(a, thruster_names="t1t2t3")},
+            "header thruster_names must be a list of names",
+            id="header-thruster-names-a-string",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="thruster_names 't1t2t3' (a string of 6 characters, not a list) loads: "
+                "every character is a str and 6 matches the arrays, so the vehicle gets "
+                "thrusters 't', '1', 't', '2', ... and `urblc run` writes columns t_command, "
+                "1_command, ...; _check_arrays should require a list",
+            ),
         ),
     ],
 )
-@pytest.mark.xfail(
-    strict=True,
-    reason="load checks only the per-thruster arrays' shapes: other arrays of the wrong shape "
-    "or dtype, and header fields of the wrong type, load without complaint and `urblc run` "
-    "then dies with a traceback (ValueError: all the input arrays must have same number of "
-    "dimensions / could not broadcast ... / TypeError: '>' not supported between 'str' and "
-    "'int' / expected str, bytes or os.PathLike object, not int)",
-)
 def test_inconsistent_arrays_and_header(
-    arrays: dict[str, np.ndarray], tmp_path: Path, changes
+    arrays: dict[str, np.ndarray], tmp_path: Path, changes, detail: str
 ) -> None:
     path = rewrite(tmp_path / "bad.urblc", arrays, **changes(arrays))
-    prefix = re.escape(f"{path}: corrupted urblc build artifact (")
-    with pytest.raises(ArtifactError, match="^" + prefix + r".*\)$"):
+    message = f"{path}: corrupted urblc build artifact ({detail})"
+    with pytest.raises(ArtifactError, match="^" + re.escape(message) + "$"):
         load(path)

@@ -189,12 +189,6 @@ CASES = [
             at="surge",
         ),
         id="ramp-start-not-a-number",
-        marks=pytest.mark.xfail(
-            strict=True,
-            reason="the ' (ramp start)' / ' (ramp end)' note is missing for a string that is "
-            "not a number (profile._unit's string branch drops it), so the user is not told "
-            "which end is wrong",
-        ),
     ),
     pytest.param(
         Bad(
@@ -273,12 +267,6 @@ CASES = [
             at="duration: true",
         ),
         id="duration-boolean",
-        marks=pytest.mark.xfail(
-            strict=True,
-            reason="'duration: true' (or yes/on) is silently a 1 s segment (pydantic lax mode "
-            "turns True into 1.0); booleans are refused as commands and should be as numbers "
-            "too (the wording here is a suggestion)",
-        ),
     ),
     pytest.param(
         Bad(
@@ -362,12 +350,6 @@ CASES = [
             at="surge",
         ),
         id="invalid-yaml",
-        marks=pytest.mark.xfail(
-            strict=True,
-            reason="an unclosed flow mapping is reported at the end of the file (line 4, after "
-            "the last line) rather than where it opens (line 3): load_yaml moves to the context "
-            "mark only for 'end of stream' problems, not for \"but got '<stream end>'\"",
-        ),
     ),
     pytest.param(
         Bad(
@@ -384,17 +366,10 @@ CASES = [
         Bad(
             "segments:\n  - duration: 1.0\n    demand: {surge: 0.5}  # \x1b[0m\n",
             None,
-            re.escape("invalid YAML: unacceptable character #x001b: special characters are ")
-            + "not allowed",
+            re.escape("invalid YAML: control character '\\x1b' is not allowed"),
             at="surge",
         ),
         id="control-character",
-        marks=pytest.mark.xfail(
-            strict=True,
-            reason="a control character (here a pasted terminal escape, even in a comment) "
-            "escapes as yaml.reader.ReaderError, a two-line traceback: the loader is built "
-            "outside load_yaml's try; should be one SpecError line at line 3",
-        ),
     ),
     pytest.param(
         Bad(

@@ -26,6 +26,7 @@ REPO = Path(__file__).resolve().parents[2]
 URDF = REPO / "urdf" / "bluerov2.urdf"
 URDF_TEXT = URDF.read_text(encoding="utf-8")
 URDF_LINKS = ", ".join(sorted(re.findall(r'<link name="([^"]+)"', URDF_TEXT)))
+URDF_LINKS_IN_ORDER = ", ".join(re.findall(r'<link name="([^"]+)"', URDF_TEXT))
 
 GOOD = """\
 name: testbot
@@ -254,37 +255,48 @@ LOAD_CASES = [
             at="initial:",
         ),
         id="yaml-unclosed-flow-mapping-at-end",
-        marks=pytest.mark.xfail(
-            strict=True,
-            reason="reported at line 30, the empty line after the last one (the stream end), "
-            "not at line 29 where the '{' opens: the end-of-stream check in load_yaml looks "
-            "for 'end of stream' and misses \"but got '<stream end>'\"",
-        ),
     ),
     pytest.param(
         Bad(
             edit("a small overlay", "a small\x00overlay"),
             None,
-            re.escape("invalid YAML: unacceptable character #x0000: special characters are ")
-            + "not allowed",
+            re.escape("invalid YAML: control character '\\x00' is not allowed"),
             at="small",
         ),
         id="yaml-nul-character",
-        marks=pytest.mark.xfail(
-            strict=True,
-            reason="a NUL or other control character (e.g. pasted \\x07) escapes as "
-            "yaml.reader.ReaderError (a traceback): the loader is constructed outside the "
-            "try, and the error's text has a second line ('in \"<unicode string>\", "
-            "position 34'); should be one SpecError line at line 2",
-        ),
     ),
     pytest.param(
-        Bad(GOOD + "extra: &loop [*loop]\n", None, "invalid YAML: .*", at="extra:"),
+        Bad(
+            edit("    direction: -1", "    direction: -1 # \x07"),
+            None,
+            re.escape("invalid YAML: control character '\\x07' is not allowed"),
+            at="direction: -1",
+        ),
+        id="yaml-bell-in-comment",
+    ),
+    pytest.param(
+        Bad(
+            GOOD + "extra: &loop [*loop]\n",
+            "extra[0]",
+            re.escape("a YAML alias refers to itself"),
+            at="extra:",
+        ),
         id="yaml-recursive-alias",
+    ),
+    pytest.param(
+        Bad(
+            GOOD + "extra: &loop\n  a: 1\n  b:\n    again: *loop\n",
+            "extra.b.again",
+            re.escape("a YAML alias refers to itself"),
+            at="again:",
+        ),
+        id="yaml-recursive-alias-in-mapping",
         marks=pytest.mark.xfail(
             strict=True,
-            reason="an alias inside its own anchor ('&loop [*loop]') escapes as RecursionError "
-            "(a traceback): _construct_tree follows aliases without noticing the cycle",
+            reason="'extra: &loop' (line 29) ... 'again: *loop' (line 32): the key is right "
+            "(extra.b.again) but the line is 29, where the anchor is, not 32 where the alias "
+            "is (the alias node is the anchored node, so its start_mark is the anchor's); "
+            "should be line 32, the line of the key",
         ),
     ),
     pytest.param(
@@ -603,13 +615,24 @@ LOAD_CASES = [
             at="density: true",
         ),
         id="number-boolean",
-        marks=pytest.mark.xfail(
-            strict=True,
-            reason="'density: true' (or yes/on) loads as water of 1 kg/m³ without a word "
-            "(pydantic lax mode turns True into 1.0 for every float field: drag_area, step, "
-            "...); refused for direction and profile commands, it should be for numbers too "
-            "(the wording here is a suggestion)",
+    ),
+    pytest.param(
+        Bad(
+            edit("drag_area: 0.03", "drag_area: on"),
+            "links.bottom_plate.drag_area",
+            re.escape("expected a number, not a boolean (got True)"),
+            at="bottom_plate:",
         ),
+        id="number-boolean-on",
+    ),
+    pytest.param(
+        Bad(
+            edit("  step: 0.01", "  step: no"),
+            "simulation.step",
+            re.escape("expected a number, not a boolean (got False)"),
+            at="step: no",
+        ),
+        id="step-boolean",
     ),
     pytest.param(
         Bad(
@@ -848,6 +871,30 @@ HALF_LAST = HALF.splitlines()[-1]  # e.g. '      <orig'
 HALF_LINE = HALF.count("\n") + 1
 URDF_LATIN1 = URDF_TEXT.replace("GENERATED", "G\xc9N\xc9RATED").encode("latin-1")
 NOT_ROBOT = '<vehicle name="x"><link name="base_link"/></vehicle>\n'
+MASS_LINE = line_with(URDF_TEXT, '<mass value="0.25"/>')  # bottom_plate's mass
+BOTTOM_PLATE_LINE = line_with(URDF_TEXT, '<link name="bottom_plate">')
+JOINT_LINE = line_with(URDF_TEXT, '<joint name="bottom_plate_joint"')
+END_LINE = line_with(URDF_TEXT, "</robot>")  # where an element added before </robot> starts
+BOTTOM_PLATE_PARENT = '    <parent link="base_link"/>\n    <child link="bottom_plate"/>'
+PARENT_NOWHERE = edit(
+    BOTTOM_PLATE_PARENT,
+    '    <parent link="nowhere"/>\n    <child link="bottom_plate"/>',
+    URDF_TEXT,
+)
+CHILD_NOWHERE = edit(
+    BOTTOM_PLATE_PARENT,
+    '    <parent link="base_link"/>\n    <child link="nowhere"/>',
+    URDF_TEXT,
+)
+TRANSMISSION = URDF_TEXT.replace(
+    "</robot>",
+    '<transmission name="t"><type>transmission_interface/SimpleTransmission</type>'
+    '<joint name="bottom_plate_joint"><hardwareInterface>x</hardwareInterface></joint>'
+    '<actuator name="m"/></transmission>\n</robot>',
+)
+DUPLICATE_JOINT = joint_block("bottom_plate_joint").replace(
+    '<child link="bottom_plate"/>', '<child link="ballast_1"/>'
+)
 
 URDF_CASES = [
     pytest.param(
@@ -926,8 +973,9 @@ URDF_CASES = [
     pytest.param(
         BadUrdf(
             edit('<mass value="0.25"/>', '<mass value="heavy"/>', URDF_TEXT),
-            None,
-            re.escape("not a valid URDF (could not convert string to float: 'heavy')"),
+            "link bottom_plate",
+            re.escape("mass must be a non-negative number of kg, got 'heavy'"),
+            line=MASS_LINE,
         ),
         id="mass-not-a-number",
     ),
@@ -948,11 +996,6 @@ URDF_CASES = [
             line=3,
         ),
         id="root-element-not-robot-line",
-        marks=pytest.mark.xfail(
-            strict=True,
-            reason="the root element's line is always given as 1; here <vehicle> is on line 3 "
-            "(after the XML declaration and a comment): read_urdf should use root.sourceline",
-        ),
     ),
     pytest.param(
         BadUrdf(
@@ -969,75 +1012,138 @@ URDF_CASES = [
         BadUrdf(
             edit('<link name="bottom_plate">', "<link>", URDF_TEXT),
             None,
-            re.escape("not a valid URDF (") + ".*<link>.*name.*",
-            line=line_with(URDF_TEXT, '<link name="bottom_plate">'),
+            re.escape("not a valid URDF (a <link> has no name)"),
+            line=BOTTOM_PLATE_LINE,
         ),
         id="link-without-name",
-        marks=pytest.mark.xfail(
-            strict=True,
-            reason="says \"not a valid URDF ('name')\" with no line (yourdfpy's KeyError); "
-            "should say that a <link> has no name attribute, at its line",
-        ),
     ),
     pytest.param(
         BadUrdf(
             edit('    <child link="bottom_plate"/>\n', "", URDF_TEXT),
-            None,
-            re.escape("not a valid URDF (") + ".*<child>.*",
-            line=line_with(URDF_TEXT, '<joint name="bottom_plate_joint"'),
+            "joint bottom_plate_joint",
+            re.escape("has no <child link=...>"),
+            line=JOINT_LINE,
         ),
         id="joint-without-child",
+    ),
+    pytest.param(
+        BadUrdf(
+            edit(BOTTOM_PLATE_PARENT + "\n", "", URDF_TEXT),
+            "joint bottom_plate_joint",
+            re.escape("has no <parent link=...>"),
+            line=JOINT_LINE,
+        ),
+        id="joint-without-parent",
+    ),
+    pytest.param(
+        BadUrdf(
+            PARENT_NOWHERE,
+            "joint bottom_plate_joint",
+            re.escape(f"parent link 'nowhere' is not defined; links are: {URDF_LINKS_IN_ORDER}"),
+            line=line_with(PARENT_NOWHERE, '<parent link="nowhere"/>'),
+        ),
+        id="joint-parent-not-a-link",
+    ),
+    pytest.param(
+        BadUrdf(
+            CHILD_NOWHERE,
+            "joint bottom_plate_joint",
+            re.escape(f"child link 'nowhere' is not defined; links are: {URDF_LINKS_IN_ORDER}"),
+            line=line_with(CHILD_NOWHERE, '<child link="nowhere"/>'),
+        ),
+        id="joint-child-not-a-link",
+    ),
+    pytest.param(
+        BadUrdf(
+            URDF_TEXT.replace("</robot>", '<link name="bottom_plate"/>\n</robot>'),
+            "link bottom_plate",
+            re.escape(f"defined twice (lines {BOTTOM_PLATE_LINE} and {END_LINE})"),
+            line=END_LINE,
+        ),
+        id="duplicate-link-name",
+    ),
+    pytest.param(
+        BadUrdf(
+            edit('<mass value="0.25"/>', '<mass value="-0.25"/>', URDF_TEXT),
+            "link bottom_plate",
+            re.escape("mass must be a non-negative number of kg, got '-0.25'"),
+            line=MASS_LINE,
+        ),
+        id="negative-link-mass",
+    ),
+    pytest.param(
+        BadUrdf(
+            edit('<mass value="0.25"/>', '<mass value="nan"/>', URDF_TEXT),
+            "link bottom_plate",
+            re.escape("mass must be a non-negative number of kg, got 'nan'"),
+            line=MASS_LINE,
+        ),
+        id="nan-link-mass",
+    ),
+    pytest.param(
+        BadUrdf(
+            edit('<mass value="0.25"/>', "<mass/>", URDF_TEXT),
+            "link bottom_plate",
+            re.escape("mass must be a non-negative number of kg; <mass> has no value"),
+            line=MASS_LINE,
+        ),
+        id="mass-without-value",
         marks=pytest.mark.xfail(
             strict=True,
-            reason="says \"not a valid URDF ('NoneType' object has no attribute 'get')\" with no "
-            "line; should say that joint bottom_plate_joint has no <child>, at its line",
+            reason="'<mass/>' says 'mass must be a non-negative number of kg, got None': "
+            "None is Python, not anything in the file; should say the <mass> has no value "
+            "(the wording here is a suggestion)",
+        ),
+    ),
+    pytest.param(
+        BadUrdf(
+            URDF_TEXT.replace("</robot>", DUPLICATE_JOINT + "</robot>"),
+            "joint bottom_plate_joint",
+            re.escape(f"defined twice (lines {JOINT_LINE} and {END_LINE})"),
+            line=END_LINE,
+        ),
+        id="duplicate-joint-name",
+        marks=pytest.mark.xfail(
+            strict=True,
+            reason="says only 'Pinocchio cannot build the URDF (The XML stream does not contain "
+            "a valid URDF model.)' with no line, and urdfdom prints \"Error: joint "
+            "'bottom_plate_joint' is not unique. / at line 231 in .../model.cpp\" on fd 2; "
+            "should say joint bottom_plate_joint is defined twice, like a duplicate link",
         ),
     ),
     pytest.param(
         BadUrdf(
             edit(
-                '<parent link="base_link"/>\n    <child link="bottom_plate"/>',
-                '<parent link="nowhere"/>\n    <child link="bottom_plate"/>',
-                URDF_TEXT,
+                '<joint name="bottom_plate_joint" type="fixed">', '<joint type="fixed">', URDF_TEXT
             ),
             None,
-            ".*bottom_plate_joint.*'nowhere'.*",
-            line=line_with(URDF_TEXT, '<joint name="bottom_plate_joint"'),
+            re.escape("not a valid URDF (a <joint> has no name)"),
+            line=JOINT_LINE,
         ),
-        id="joint-parent-not-a-link",
+        id="joint-without-name",
         marks=pytest.mark.xfail(
             strict=True,
-            reason="says only 'Pinocchio cannot build the URDF (The XML stream does not contain "
-            "a valid URDF model.)' with no line (urdfdom's real reason goes to fd 2); should "
-            "name the joint and the missing parent link 'nowhere'",
+            reason="says \"not a valid URDF ('name')\" with no line (yourdfpy's KeyError); "
+            "should say a <joint> has no name, at its line, as for a <link>",
         ),
     ),
     pytest.param(
         BadUrdf(
-            URDF_TEXT.replace("</robot>", '<link name="bottom_plate"/>\n</robot>'),
-            None,
-            ".*bottom_plate.*",
-            line=URDF_TEXT.count("\n"),
+            URDF_TEXT.replace(
+                "</robot>",
+                '<joint name="again" type="fixed"><parent link="ballast_1"/>'
+                '<child link="bottom_plate"/></joint>\n</robot>',
+            ),
+            "joint again",
+            ".*bottom_plate.*parent.*",
+            line=END_LINE,
         ),
-        id="duplicate-link-name",
+        id="link-with-two-parents",
         marks=pytest.mark.xfail(
             strict=True,
-            reason="says only 'Pinocchio cannot build the URDF (The XML stream does not contain "
-            "a valid URDF model.)' with no line; should say link 'bottom_plate' is defined twice",
-        ),
-    ),
-    pytest.param(
-        BadUrdf(
-            edit('<mass value="0.25"/>', '<mass value="-0.25"/>', URDF_TEXT),
-            None,
-            ".*bottom_plate.*-0.25.*",
-            line=line_with(URDF_TEXT, '<mass value="0.25"/>'),
-        ),
-        id="negative-link-mass",
-        marks=pytest.mark.xfail(
-            strict=True,
-            reason="a link mass of -0.25 kg compiles without a word (the vehicle comes out "
-            "0.5 kg lighter); a negative mass is surely a mistake and should be refused",
+            reason="a second joint to bottom_plate (from ballast_1) compiles without a word and "
+            "is ignored (same mass and centre of gravity as without it); a link with two "
+            "parents is not a tree and should be refused, naming the joint",
         ),
     ),
 ]
@@ -1057,6 +1163,22 @@ def test_bad_urdf(folder: Path, case: BadUrdf) -> None:
     assert "\n" not in str(err.value)
     assert err.value.key == case.key
     assert err.value.line == case.line
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=SpecError,
+    reason="regression in 8adf0ef: a valid URDF with a ROS <transmission> (whose <joint "
+    "name=...> only names a joint) is refused with 'bluerov2.urdf:610: joint "
+    "bottom_plate_joint: has no <parent link=...>': _check_structure walks root.iter('joint') "
+    "(every descendant) where only the <robot>'s own <joint> children are joints; it should "
+    "compile as it did before",
+)
+def test_transmission_is_not_a_joint(folder: Path) -> None:
+    """ROS URDFs often carry <transmission> blocks; they name joints but are not joints."""
+    (folder / "bluerov2.urdf").write_text(TRANSMISSION, encoding="utf-8")
+    compiled = compile_path(write(folder, GOOD))
+    assert compiled.thruster_names == ["t1", "t2"]
 
 
 def test_every_spec_error_is_a_urblc_error(folder: Path) -> None:

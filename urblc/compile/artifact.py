@@ -36,6 +36,7 @@ def save(vehicle: CompiledVehicle, path: Path) -> None:
         "unmodelled_links": vehicle.unmodelled_links,
         "source": vehicle.source,
         "profiles_dir": vehicle.profiles_dir,
+        "joystick": vehicle.joystick,
         "scalars": {
             "fluid_density": vehicle.fluid_density,
             "gravity": vehicle.gravity,
@@ -98,8 +99,21 @@ def _check_arrays(arrays: dict[str, np.ndarray], header: dict) -> None:
         if not isinstance(header[key], str):
             raise ValueError(f"header {key} is {header[key]!r}, expected text")
     for key in ("thruster_names", "link_names", "unmodelled_links"):
-        if not all(isinstance(item, str) for item in header[key]):
+        if not isinstance(header[key], list) or not all(isinstance(i, str) for i in header[key]):
             raise ValueError(f"header {key} must be a list of names")
+
+
+def _joystick(header: dict) -> dict[str, Any]:
+    """The header's joystick mapping, checked (an older artifact without one: the default)."""
+    from urblc.runtime.joystick import check_mapping
+
+    if "joystick" not in header:
+        from urblc.schema.joystick import default_mapping
+
+        return default_mapping()
+    mapping = header["joystick"]
+    check_mapping(mapping)  # ValueError: reported as a corrupted artifact
+    return mapping
 
 
 def load(path: Path) -> CompiledVehicle:
@@ -139,6 +153,7 @@ def load(path: Path) -> CompiledVehicle:
             **{name: arrays[f"thruster_{name}"] for name in ThrusterParams.FIELDS}
         )
         _check_arrays(arrays, header)
+        joystick = _joystick(header)
         return CompiledVehicle(
             name=header["name"],
             description=header["description"],
@@ -164,6 +179,7 @@ def load(path: Path) -> CompiledVehicle:
             urdf_text=str(arrays["urdf"]),
             source=header["source"],
             profiles_dir=header["profiles_dir"],
+            joystick=joystick,
         )
     except ArtifactError:
         raise

@@ -101,7 +101,7 @@ def read_urdf(path: Path) -> UrdfInfo:
 def _check_structure(path: Path, root) -> None:
     """What yourdfpy and urdfdom report badly (or on stderr): names, links, masses."""
     links: dict[str, int] = {}
-    for link in root.iter("link"):
+    for link in root.findall("link"):  # <robot>'s own children (not <transmission>'s)
         name = link.get("name")
         if not name:
             raise SpecError(path, None, "not a valid URDF (a <link> has no name)", link.sourceline)
@@ -115,19 +115,38 @@ def _check_structure(path: Path, root) -> None:
         links[name] = link.sourceline
         mass = link.find("inertial/mass")
         if mass is not None:
+            text = mass.get("value")
+            if text is None:
+                raise SpecError(
+                    path, f"link {name}", "<mass> has no value attribute", mass.sourceline
+                )
             try:
-                value = float(mass.get("value", "nan"))
+                value = float(text)
             except ValueError:
                 value = float("nan")
             if not value >= 0 or value == float("inf"):
                 raise SpecError(
                     path,
                     f"link {name}",
-                    f"mass must be a non-negative number of kg, got {mass.get('value')!r}",
+                    f"mass must be a non-negative number of kg, got {text!r}",
                     mass.sourceline,
                 )
-    for joint in root.iter("joint"):
-        name = joint.get("name") or "<unnamed>"
+    joints: dict[str, int] = {}
+    parents: dict[str, str] = {}
+    for joint in root.findall("joint"):
+        name = joint.get("name")
+        if not name:
+            raise SpecError(
+                path, None, "not a valid URDF (a <joint> has no name)", joint.sourceline
+            )
+        if name in joints:
+            raise SpecError(
+                path,
+                f"joint {name}",
+                f"defined twice (lines {joints[name]} and {joint.sourceline})",
+                joint.sourceline,
+            )
+        joints[name] = joint.sourceline
         for end in ("parent", "child"):
             element = joint.find(end)
             target = element.get("link") if element is not None else None
@@ -137,9 +156,18 @@ def _check_structure(path: Path, root) -> None:
                 raise SpecError(
                     path,
                     f"joint {name}",
-                    f"{end} link '{target}' is not defined; links are: {', '.join(links)}",
+                    f"{end} link '{target}' is not defined; links are: {', '.join(sorted(links))}",
                     element.sourceline,
                 )
+        child = joint.find("child").get("link")  # checked above
+        if child in parents:
+            raise SpecError(
+                path,
+                f"joint {name}",
+                f"link '{child}' already has a parent (joint {parents[child]}); a URDF is a tree",
+                joint.sourceline,
+            )
+        parents[child] = name
 
 
 def build_model(info: UrdfInfo, gravity: float):  # -> pin.Model

@@ -49,6 +49,9 @@ class CompiledVehicle:
     urdf_text: str
     source: str  # overlay path, for messages
     profiles_dir: str
+    # resolved joystick section (``JoystickSpec.mapping()``), plain JSON-able data that
+    # ``urblc.runtime.joystick.JoystickMap`` reads
+    joystick: dict[str, Any]
     allocation: Allocation = field(init=False)
 
     def __post_init__(self) -> None:
@@ -180,6 +183,7 @@ def compile_vehicle(loaded: LoadedVehicle) -> CompiledVehicle:
         urdf_text=info.text,
         source=str(loaded.path),
         profiles_dir=str(loaded.profiles_dir),
+        joystick=spec.joystick.mapping(),
     )
 
 

@@ -53,6 +53,11 @@ class Timing:
         tolerance: float | None = None,
     ) -> Timing:
         """Vehicle defaults overridden by what is given; checked."""
+        if tolerance == 0 and step is None:
+            raise SimulationError(
+                f"fixed steps (tolerance 0) need an explicit step; the vehicle's {vehicle.step} s "
+                "is its largest adaptive step"
+            )
         timing = cls(
             step if step is not None else vehicle.step,
             control_period if control_period is not None else vehicle.control_period,
