@@ -30,6 +30,9 @@ class _Group(click.Group):
         except UrblcError as err:
             click.echo(f"urblc: error: {err}", err=True)
             sys.exit(1)
+        except KeyboardInterrupt:
+            click.echo("urblc: interrupted; nothing written", err=True)
+            sys.exit(130)
 
 
 @click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
@@ -91,45 +94,119 @@ def build(vehicle: Path | None, output: Path | None, as_json: bool, no_artifact:
             click.echo(f"wrote {target}")
 
 
+def _timing_options(func):
+    """Options shared by the commands that fly a vehicle."""
+    options = [
+        click.option("--vehicle", "vehicle", type=click.Path(path_type=Path), help=VEHICLE_HELP),
+        click.option(
+            "-o",
+            "--output",
+            type=click.Path(dir_okay=False, path_type=Path),
+            help="CSV to write. Default: <profile, bag or 'live'>.csv in the current folder.",
+        ),
+        click.option(
+            "--step", type=float, help="Largest integrator step [s]. Default: the vehicle's."
+        ),
+        click.option(
+            "--output-period", type=float, help="Seconds between CSV rows. Default: the vehicle's."
+        ),
+        click.option(
+            "--tolerance",
+            type=float,
+            help="Local error per step [m, rad, m/s]; 0 = fixed steps of --step. "
+            "Default: the vehicle's.",
+        ),
+        click.option("--plot", is_flag=True, help="Also write <csv>.png (see `urblc plot`)."),
+        click.option("--view", is_flag=True, help="Also write <csv>.html (see `urblc view`)."),
+    ]
+    for option in reversed(options):
+        func = option(func)
+    return func
+
+
+def _check_duration(duration: float | None) -> None:
+    if duration is not None and not (duration > 0 and math.isfinite(duration)):
+        raise UrblcError(f"duration must be a positive number of seconds, got {duration}")
+
+
+def _fly(compiled, source, length, timing, target, label, realtime=None, plot=False, view=False):
+    """Simulate, write the CSV (and plot/view), report one line."""
+    from urblc.runtime.recorder import write_csv
+    from urblc.runtime.simulate import simulate
+
+    if not target.parent.exists():
+        raise UrblcError(f"{target}: folder {target.parent} does not exist")
+    start = time.perf_counter()
+    traj = simulate(compiled, source, length, timing, realtime=realtime)
+    wall = time.perf_counter() - start
+    write_csv(compiled, traj, target)
+    end = traj.q[-1]
+    click.echo(
+        f"{compiled.name} / {label}: {traj.time[-1]:.2f} s simulated in {wall:.3f} s "
+        f"({traj.time[-1] / max(wall, 1e-9):.0f}x real time, {traj.steps} steps); "
+        f"final position ({end[0]:+.3f}, {end[1]:+.3f}, {end[2]:+.3f}) m"
+    )
+    click.echo(f"wrote {target} ({len(traj.time)} rows)")
+    if plot:
+        from urblc.runtime.plot import plot_csv
+
+        click.echo(f"wrote {plot_csv(target, target.with_suffix('.png'))}")
+    if view:
+        from urblc.atomic import atomic_write
+        from urblc.view.html import playback_view
+
+        html = target.with_suffix(".html")
+        with atomic_write(html) as out:
+            out.write(playback_view(compiled, target))
+        click.echo(f"wrote {html}")
+
+
 @main.command()
-@click.option("--vehicle", "vehicle", type=click.Path(path_type=Path), help=VEHICLE_HELP)
 @click.option(
     "--profile",
-    required=True,
     help="A profile name of the vehicle (see `urblc profiles`) or a profile YAML file.",
+)
+@click.option(
+    "--control",
+    metavar="URL",
+    help="Fly from a live controller instead of a profile: tcp://HOST:PORT (a controller "
+    "serving urblc protocol commands, see docs/protocol.md) or modelica://HOST:PORT (the "
+    "original URBL modelica_bridge node).",
 )
 @click.option(
     "--duration",
     type=float,
-    help="Simulated time [s]. Default: the profile's duration.",
+    help="Simulated time [s]. Default: the profile's; 60 s with --control.",
 )
 @click.option(
-    "-o",
-    "--output",
-    type=click.Path(dir_okay=False, path_type=Path),
-    help="CSV to write. Default: <profile>.csv in the current folder.",
-)
-@click.option(
-    "--step", type=float, help="Largest integrator step [s] (adaptive). Default: the vehicle's."
-)
-@click.option(
-    "--output-period", type=float, help="Seconds between CSV rows. Default: the vehicle's."
-)
-@click.option(
-    "--tolerance",
+    "--realtime",
     type=float,
-    help="Local error per step [m, rad, m/s]; 0 = fixed steps of --step. Default: the vehicle's.",
+    help="Pace the run: simulated seconds per wall second (1 = real time). "
+    "Default: 1 with --control, as fast as possible otherwise.",
 )
+@click.option(
+    "--hold",
+    type=float,
+    default=0.5,
+    show_default=True,
+    help="With --control: seconds the last command is held after the link drops, then zero.",
+)
+@_timing_options
 def run(
     vehicle: Path | None,
-    profile: str,
+    profile: str | None,
+    control: str | None,
     duration: float | None,
+    realtime: float | None,
+    hold: float,
     output: Path | None,
     step: float | None,
     output_period: float | None,
     tolerance: float | None,
+    plot: bool,
+    view: bool,
 ) -> None:
-    """Fly a vehicle through a command profile and write its trajectory as CSV.
+    """Fly a vehicle through a command profile (or from a live controller), write a CSV.
 
     \b
     The CSV has one row per output period: time; position (world ENU); quaternion and
@@ -138,32 +215,179 @@ def run(
     """
     from urblc.resolve import find_profile, load_any_vehicle
     from urblc.runtime.commands import ProfileSource
-    from urblc.runtime.recorder import write_csv
-    from urblc.runtime.simulate import Timing, simulate
+    from urblc.runtime.simulate import Timing
 
-    if duration is not None and not (duration > 0 and math.isfinite(duration)):
-        raise UrblcError(f"duration must be a positive number of seconds, got {duration}")
+    _check_duration(duration)
+    if (profile is None) == (control is None):
+        raise UrblcError("give exactly one of --profile or --control")
     compiled = load_any_vehicle(vehicle)
-    prof = find_profile(compiled, profile)
-    length = duration if duration is not None else prof.duration
     timing = Timing.for_vehicle(
         compiled, step=step, output_period=output_period, tolerance=tolerance
     )
-    target = output if output is not None else Path(f"{prof.name}.csv")
-    if not target.parent.exists():
-        raise UrblcError(f"{target}: folder {target.parent} does not exist")
-    source = ProfileSource(prof, compiled, timing.control_period, length)
-    start = time.perf_counter()
-    traj = simulate(compiled, source, length, timing)
-    wall = time.perf_counter() - start
-    write_csv(compiled, traj, target)
-    end = traj.q[-1]
-    click.echo(
-        f"{compiled.name} / {prof.name}: {traj.time[-1]:.2f} s simulated in {wall:.3f} s "
-        f"({traj.time[-1] / max(wall, 1e-9):.0f}x real time, {traj.steps} steps); "
-        f"final position ({end[0]:+.3f}, {end[1]:+.3f}, {end[2]:+.3f}) m"
+    if profile is not None:
+        prof = find_profile(compiled, profile)
+        length = duration if duration is not None else prof.duration
+        target = output if output is not None else Path(f"{prof.name}.csv")
+        source = ProfileSource(prof, compiled, timing.control_period, length)
+        _fly(compiled, source, length, timing, target, prof.name, realtime, plot, view)
+        return
+    from urblc.link.url import open_control_url
+    from urblc.runtime.commands import command_mapper
+
+    assert control is not None
+    target = output if output is not None else Path("live.csv")
+    live = open_control_url(
+        control,
+        compiled.thruster_names,
+        timing.control_period,
+        compiled.name,
+        command_mapper(compiled),
+        hold=hold,
     )
-    click.echo(f"wrote {target} ({len(traj.time)} rows)")
+    with live:
+        click.echo(f"flying {compiled.name} from {control} (Ctrl-C stops)", err=True)
+        _fly(
+            compiled,
+            live,
+            duration if duration is not None else 60.0,
+            timing,
+            target,
+            control,
+            realtime if realtime is not None else 1.0,
+            plot,
+            view,
+        )
+
+
+@main.command()
+@click.option("--port", type=int, default=9093, show_default=True, help="TCP port to listen on.")
+@click.option(
+    "--host",
+    default="127.0.0.1",
+    show_default=True,
+    help="Address to listen on (loopback by default; 0.0.0.0 exposes the simulator).",
+)
+@click.option("--duration", type=float, default=60.0, show_default=True, help="Simulated time [s].")
+@click.option(
+    "--realtime",
+    type=float,
+    default=1.0,
+    show_default=True,
+    help="Simulated seconds per wall second.",
+)
+@click.option(
+    "--hold",
+    type=float,
+    default=0.5,
+    show_default=True,
+    help="Seconds the last command is held after a controller drops, then zero.",
+)
+@_timing_options
+def serve(
+    vehicle: Path | None,
+    port: int,
+    host: str,
+    duration: float,
+    realtime: float,
+    hold: float,
+    output: Path | None,
+    step: float | None,
+    output_period: float | None,
+    tolerance: float | None,
+    plot: bool,
+    view: bool,
+) -> None:
+    """Listen for a controller (docs/protocol.md) and fly the vehicle from it, paced.
+
+    The run starts at once and lasts --duration; until a controller connects (and after
+    one drops, past --hold) the thrusters are off. A new controller replaces the current
+    one.
+    """
+    from urblc.link.server import TcpServerSource
+    from urblc.resolve import load_any_vehicle
+    from urblc.runtime.commands import command_mapper
+    from urblc.runtime.simulate import Timing
+
+    _check_duration(duration)
+    compiled = load_any_vehicle(vehicle)
+    timing = Timing.for_vehicle(
+        compiled, step=step, output_period=output_period, tolerance=tolerance
+    )
+    target = output if output is not None else Path("live.csv")
+    server = TcpServerSource(
+        port,
+        host,
+        thrusters=compiled.thruster_names,
+        control_period=timing.control_period,
+        vehicle_name=compiled.name,
+        to_command=command_mapper(compiled),
+        hold=hold,
+    )
+    with server:
+        click.echo(f"listening on {host}:{server.port} for a controller", err=True)
+        _fly(
+            compiled,
+            server,
+            duration,
+            timing,
+            target,
+            f"serve :{server.port}",
+            realtime,
+            plot,
+            view,
+        )
+
+
+@main.command()
+@click.argument("bag", type=click.Path(path_type=Path))
+@click.option(
+    "--topic",
+    help="Topic to replay (sensor_msgs/Joy, mavros_msgs/OverrideRCIn or "
+    "std_msgs/Float64MultiArray). Default: the only such topic.",
+)
+@click.option("--start", type=float, default=0.0, help="Skip this much bag time first [s].")
+@click.option("--end", type=float, help="Stop at this bag time [s]. Default: the last message.")
+@click.option("--extend", type=float, default=0.0, help="Run on this long after the end [s].")
+@_timing_options
+def replay(
+    bag: Path,
+    topic: str | None,
+    start: float,
+    end: float | None,
+    extend: float,
+    vehicle: Path | None,
+    output: Path | None,
+    step: float | None,
+    output_period: float | None,
+    tolerance: float | None,
+    plot: bool,
+    view: bool,
+) -> None:
+    """Replay a joystick or command log from a rosbag (ROS 1 .bag, ROS 2 sqlite3 or mcap).
+
+    Bag time starts at the topic's first message; commands are held between messages and
+    sampled once per control period, then flown like a profile. No ROS install needed.
+    """
+    from urblc.resolve import load_any_vehicle
+    from urblc.runtime.bag import BagSource
+    from urblc.runtime.simulate import Timing
+
+    compiled = load_any_vehicle(vehicle)
+    timing = Timing.for_vehicle(
+        compiled, step=step, output_period=output_period, tolerance=tolerance
+    )
+    source = BagSource(
+        compiled,
+        bag,
+        topic,
+        control_period=timing.control_period,
+        start=start,
+        end=end,
+        extend=extend,
+    )
+    target = output if output is not None else Path(f"{bag.stem or 'replay'}.csv")
+    _fly(compiled, source, source.duration, timing, target, f"{bag.name} {source.topic}",
+         None, plot, view)  # fmt: skip
 
 
 @main.command()

@@ -81,3 +81,24 @@ class ConstantSource:
     def held_until(self, k: int, period: float) -> int:
         """Never changes."""
         return 1 << 62
+
+
+def command_mapper(vehicle: CompiledVehicle):
+    """Protocol commands -> per-thruster u: direct, through the allocation, or from a joystick.
+
+    The one path profiles, bags and live controllers share: 6-DOF demands (and joystick
+    axes, through the vehicle's joystick map) go through ``Allocation.demand_to_command``.
+    """
+    from urblc.runtime.joystick import JoystickMap
+
+    joystick = JoystickMap.for_vehicle(vehicle)
+    alloc = vehicle.allocation
+
+    def to_command(cmd) -> np.ndarray:
+        if cmd.kind == "thrusters":
+            return np.clip(np.array(cmd.values, dtype=float), -1.0, 1.0)
+        if cmd.kind == "demand":
+            return alloc.demand_to_command(np.array(cmd.values, dtype=float))
+        return alloc.demand_to_command(joystick.demand_from_joy(cmd.values, cmd.buttons))
+
+    return to_command
