@@ -161,8 +161,8 @@ def test_version() -> None:
 
 def test_usage_errors_exit_2() -> None:
     missing = invoke("run")
-    assert missing.exit_code == 2
-    assert "Missing option '--profile'" in missing.stderr
+    assert missing.exit_code == 1
+    assert missing.stderr == "urblc: error: give exactly one of --profile or --control\n"
     bad = invoke("run", "--profile", "forward", "--duration", "soon")
     assert bad.exit_code == 2
     assert "'soon' is not a valid float" in bad.stderr
@@ -665,7 +665,7 @@ BOTTOM_PLATE_JOINT = re.search(
             PARENT_NOWHERE,
             re.escape(
                 f"{PARENT_NOWHERE_LINE}: joint bottom_plate_joint: parent link 'nowhere' is not "
-                f"defined; links are: {URDF_LINKS_IN_ORDER}"
+                f"defined; links are: {', '.join(sorted(URDF_LINKS_IN_ORDER.split(', ')))}"
             ),
             id="joint-parent-not-a-link",
         ),
@@ -677,14 +677,6 @@ BOTTOM_PLATE_JOINT = re.search(
                 f"{URDF_END_LINE})"
             ),
             id="duplicate-joint-name",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason='urdfdom (C++, inside Pinocchio) prints "Error: joint '
-                "'bottom_plate_joint' is not unique. / at line 231 in .../model.cpp\" on fd 2 "
-                "before urblc's own line, which says only 'Pinocchio cannot build the URDF (The "
-                "XML stream does not contain a valid URDF model.)'; should be one line naming "
-                "the joint, as for a link defined twice",
-            ),
         ),
     ],
 )

@@ -152,12 +152,10 @@ def _fly(compiled, source, length, timing, target, label, realtime=None, plot=Fa
 
         click.echo(f"wrote {plot_csv(target, target.with_suffix('.png'))}")
     if view:
-        from urblc.atomic import atomic_write
-        from urblc.view.html import playback_view
+        from urblc.view.html import playback_view, write_html
 
         html = target.with_suffix(".html")
-        with atomic_write(html) as out:
-            out.write(playback_view(compiled, target))
+        write_html(html, playback_view(compiled, target))
         click.echo(f"wrote {html}")
 
 
@@ -388,6 +386,41 @@ def replay(
     target = output if output is not None else Path(f"{bag.stem or 'replay'}.csv")
     _fly(compiled, source, source.duration, timing, target, f"{bag.name} {source.topic}",
          None, plot, view)  # fmt: skip
+
+
+@main.command()
+@click.argument("csv_file", required=False, type=click.Path(dir_okay=False, path_type=Path))
+@click.option(
+    "--vehicle",
+    "vehicle",
+    type=click.Path(path_type=Path),
+    help=VEHICLE_HELP + " With a CSV, give the vehicle that flew it.",
+)
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(dir_okay=False, path_type=Path),
+    help="HTML to write. Default: <csv>.html, or <vehicle>-design.html without a CSV.",
+)
+def view(csv_file: Path | None, vehicle: Path | None, output: Path | None) -> None:
+    """Write a self-contained 3-D view (one HTML file, opens offline).
+
+    Without CSV_FILE: the design view (parts in their colours, centres of gravity and
+    buoyancy, each thruster's axis and number). With a run's CSV: its playback (pose over
+    time, trail, thrust arrows, play/pause, scrubber, speed, readout).
+    """
+    from urblc.resolve import load_any_vehicle
+    from urblc.view.html import design_view, playback_view, write_html
+
+    compiled = load_any_vehicle(vehicle)
+    if csv_file is not None:
+        page = playback_view(compiled, csv_file)
+        target = output if output is not None else csv_file.with_suffix(".html")
+    else:
+        page = design_view(compiled)
+        target = output if output is not None else Path(f"{compiled.name}-design.html")
+    write_html(target, page)
+    click.echo(f"wrote {target}")
 
 
 @main.command()

@@ -47,3 +47,7 @@ class ProtocolError(UrblcError):
     def __init__(self, message: str, offset: int | None = None) -> None:
         self.offset = offset
         super().__init__(message if offset is None else f"byte {offset}: {message}")
+
+
+class BagError(UrblcError):
+    """A ROS bag cannot be replayed: not found, unreadable, no such topic, bad messages."""

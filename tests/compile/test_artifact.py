@@ -416,13 +416,6 @@ def with_scalar(arrays: dict[str, np.ndarray], **fields) -> np.ndarray:
             lambda a: {"header": with_header(a, thruster_names="t1t2t3")},
             "header thruster_names must be a list of names",
             id="header-thruster-names-a-string",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="thruster_names 't1t2t3' (a string of 6 characters, not a list) loads: "
-                "every character is a str and 6 matches the arrays, so the vehicle gets "
-                "thrusters 't', '1', 't', '2', ... and `urblc run` writes columns t_command, "
-                "1_command, ...; _check_arrays should require a list",
-            ),
         ),
     ],
 )

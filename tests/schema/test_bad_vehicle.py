@@ -60,7 +60,8 @@ simulation:
 """
 
 TOP_KEYS = (
-    "defaults, description, initial, links, name, profiles, simulation, thrusters, urdf, water"
+    "defaults, description, initial, joystick, links, name, profiles, simulation, thrusters, "
+    "urdf, water"
 )
 THRUSTER_KEYS = "axis, direction, link, motor, position, propeller, rotor, supply"
 
@@ -1039,7 +1040,7 @@ URDF_CASES = [
         BadUrdf(
             PARENT_NOWHERE,
             "joint bottom_plate_joint",
-            re.escape(f"parent link 'nowhere' is not defined; links are: {URDF_LINKS_IN_ORDER}"),
+            re.escape(f"parent link 'nowhere' is not defined; links are: {URDF_LINKS}"),
             line=line_with(PARENT_NOWHERE, '<parent link="nowhere"/>'),
         ),
         id="joint-parent-not-a-link",
@@ -1048,7 +1049,7 @@ URDF_CASES = [
         BadUrdf(
             CHILD_NOWHERE,
             "joint bottom_plate_joint",
-            re.escape(f"child link 'nowhere' is not defined; links are: {URDF_LINKS_IN_ORDER}"),
+            re.escape(f"child link 'nowhere' is not defined; links are: {URDF_LINKS}"),
             line=line_with(CHILD_NOWHERE, '<child link="nowhere"/>'),
         ),
         id="joint-child-not-a-link",
@@ -1103,13 +1104,6 @@ URDF_CASES = [
             line=END_LINE,
         ),
         id="duplicate-joint-name",
-        marks=pytest.mark.xfail(
-            strict=True,
-            reason="says only 'Pinocchio cannot build the URDF (The XML stream does not contain "
-            "a valid URDF model.)' with no line, and urdfdom prints \"Error: joint "
-            "'bottom_plate_joint' is not unique. / at line 231 in .../model.cpp\" on fd 2; "
-            "should say joint bottom_plate_joint is defined twice, like a duplicate link",
-        ),
     ),
     pytest.param(
         BadUrdf(
@@ -1121,11 +1115,6 @@ URDF_CASES = [
             line=JOINT_LINE,
         ),
         id="joint-without-name",
-        marks=pytest.mark.xfail(
-            strict=True,
-            reason="says \"not a valid URDF ('name')\" with no line (yourdfpy's KeyError); "
-            "should say a <joint> has no name, at its line, as for a <link>",
-        ),
     ),
     pytest.param(
         BadUrdf(
@@ -1139,12 +1128,6 @@ URDF_CASES = [
             line=END_LINE,
         ),
         id="link-with-two-parents",
-        marks=pytest.mark.xfail(
-            strict=True,
-            reason="a second joint to bottom_plate (from ballast_1) compiles without a word and "
-            "is ignored (same mass and centre of gravity as without it); a link with two "
-            "parents is not a tree and should be refused, naming the joint",
-        ),
     ),
 ]
 
@@ -1165,15 +1148,6 @@ def test_bad_urdf(folder: Path, case: BadUrdf) -> None:
     assert err.value.line == case.line
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=SpecError,
-    reason="regression in 8adf0ef: a valid URDF with a ROS <transmission> (whose <joint "
-    "name=...> only names a joint) is refused with 'bluerov2.urdf:610: joint "
-    "bottom_plate_joint: has no <parent link=...>': _check_structure walks root.iter('joint') "
-    "(every descendant) where only the <robot>'s own <joint> children are joints; it should "
-    "compile as it did before",
-)
 def test_transmission_is_not_a_joint(folder: Path) -> None:
     """ROS URDFs often carry <transmission> blocks; they name joints but are not joints."""
     (folder / "bluerov2.urdf").write_text(TRANSMISSION, encoding="utf-8")

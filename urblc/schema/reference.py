@@ -48,6 +48,7 @@ def _type_name(annotation: Any) -> str:
         ("typing.", ""),
         ("urblc.schema.vehicle.", ""),
         ("urblc.schema.profile.", ""),
+        ("urblc.schema.joystick.", ""),
         ("<class '", ""),
         ("'>", ""),
         ("Annotated[", ""),

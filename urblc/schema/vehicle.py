@@ -16,6 +16,7 @@ from pydantic import BeforeValidator, Field, field_validator, model_validator
 
 from urblc.errors import SpecError
 from urblc.schema.base import Frozen, NonNegative, Number, Positive
+from urblc.schema.joystick import JoystickSpec
 from urblc.schema.yamlio import KeyPath, LineMap, load_yaml, validate
 
 
@@ -190,6 +191,11 @@ class VehicleSpec(Frozen):
     initial: InitialPose = Field(InitialPose(), description="start pose of a run (at rest)")
     profiles: str = Field(
         "profiles", description="folder of command profiles, relative to this file"
+    )
+    joystick: JoystickSpec = Field(
+        JoystickSpec(),
+        description="how joystick axes and RC channels drive the demand axes (docs/joystick.md); "
+        "default: the xbox preset",
     )
 
 

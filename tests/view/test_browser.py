@@ -1,0 +1,252 @@
+"""The HTML views in a real headless Chromium, opened from file:// with no network.
+
+Each test runs ``chromium --headless=new`` once with ``--dump-dom`` (the page mirrors
+``window.urblc`` as JSON in ``<pre id="urblc-state">``), ``--screenshot`` and the console on
+stderr (``--enable-logging=stderr``). WebGL is SwiftShader (software), chosen explicitly with
+``--use-angle=swiftshader --enable-unsafe-swiftshader``. The playback page opens paused at
+``#t=<seconds>``. Screenshots are decoded with zlib (no Pillow needed) and kept in pytest's
+temporary folder, or in $URBLC_VIEW_ARTIFACTS if set; their paths are printed (pytest -s).
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import os
+import re
+import shutil
+import struct
+import subprocess
+import zlib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from urblc.resolve import find_profile
+from urblc.runtime.commands import ProfileSource
+from urblc.runtime.recorder import write_csv
+from urblc.runtime.simulate import simulate
+from urblc.view.html import design_view, playback_view, write_html
+
+CHROMIUM = Path("/usr/bin/chromium")
+pytestmark = pytest.mark.skipif(
+    not CHROMIUM.exists(),
+    reason="needs Debian's Chromium at /usr/bin/chromium (apt-get install chromium; .ci/run does)",
+)
+
+SIZE = (1024, 768)
+FLAGS = [
+    "--headless=new",
+    "--no-sandbox",  # runs as root in CI
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",  # software WebGL; without it Chromium warns and falls back
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--disable-default-apps",
+    "--disable-extensions",
+    "--hide-scrollbars",
+    "--mute-audio",
+    f"--window-size={SIZE[0]},{SIZE[1]}",
+    "--enable-logging=stderr",
+    "--v=0",
+]
+# what the GPU driver (not the page) may say about software rendering; anything else that
+# reaches the console (errors, warnings, logs, CSP violations) fails the test
+DRIVER_NOTICE = "GL Driver Message"
+
+
+def read_png(path: Path) -> np.ndarray:
+    """An 8-bit, non-interlaced PNG (what Chromium writes) -> array (height, width, channels)."""
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", f"{path} is not a PNG"
+    pos, idat, header = 8, [], None
+    while pos < len(data):
+        (length,) = struct.unpack(">I", data[pos : pos + 4])
+        kind, body = data[pos + 4 : pos + 8], data[pos + 8 : pos + 8 + length]
+        pos += 12 + length
+        if kind == b"IHDR":
+            header = struct.unpack(">IIBBBBB", body)
+        elif kind == b"IDAT":
+            idat.append(body)
+        elif kind == b"IEND":
+            break
+    assert header is not None
+    width, height, depth, colour, _, _, interlace = header
+    assert depth == 8 and interlace == 0 and colour in (0, 2, 4, 6), header
+    bpp = {0: 1, 4: 2, 2: 3, 6: 4}[colour]
+    raw = zlib.decompress(b"".join(idat))
+    stride = width * bpp
+    out = np.zeros((height, stride), dtype=np.uint8)
+    prior = np.zeros(stride, dtype=np.int64)
+    for y in range(height):
+        start = y * (stride + 1)
+        kind = raw[start]
+        line = np.frombuffer(raw, np.uint8, stride, start + 1).astype(np.int64)
+        if kind == 0:
+            row = line
+        elif kind == 1:  # Sub: a running sum per channel
+            row = np.cumsum(line.reshape(width, bpp), axis=0).reshape(-1) % 256
+        elif kind == 2:  # Up
+            row = (line + prior) % 256
+        else:  # Average, Paeth: sequential
+            cur, filt, up = [0] * stride, line.tolist(), prior.tolist()
+            for x in range(stride):
+                a = cur[x - bpp] if x >= bpp else 0
+                b = up[x]
+                c = up[x - bpp] if x >= bpp else 0
+                if kind == 3:
+                    cur[x] = (filt[x] + (a + b) // 2) & 255
+                else:
+                    p = a + b - c
+                    pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
+                    pred = a if pa <= pb and pa <= pc else (b if pb <= pc else c)
+                    cur[x] = (filt[x] + pred) & 255
+            row = np.array(cur, dtype=np.int64)
+        out[y] = row
+        prior = row
+    return out.reshape(height, width, bpp)
+
+
+def open_page(page: Path, fragment: str, screenshot: Path, budget_ms: int = 4000) -> dict:
+    """Load file://page#fragment; return the page's state, its console lines, the image."""
+    profile = screenshot.parent / f".chromium-{screenshot.stem}"
+    shutil.rmtree(profile, ignore_errors=True)
+    url = page.resolve().as_uri() + (f"#{fragment}" if fragment else "")
+    args = [
+        str(CHROMIUM),
+        *FLAGS,
+        f"--user-data-dir={profile}",
+        f"--virtual-time-budget={budget_ms}",
+        f"--screenshot={screenshot}",
+        "--dump-dom",
+        url,
+    ]
+    try:
+        run = subprocess.run(args, capture_output=True, text=True, timeout=120, check=False)
+    finally:
+        shutil.rmtree(profile, ignore_errors=True)
+    assert run.returncode == 0, run.stderr[-3000:]
+    match = re.search(r'<pre id="urblc-state"[^>]*>(.*?)</pre>', run.stdout, re.DOTALL)
+    assert match, "no state element in the DOM:\n" + run.stdout[:2000]
+    console = [line for line in run.stderr.splitlines() if ":CONSOLE" in line]
+    print(f"screenshot: {screenshot}")
+    return {
+        "state": json.loads(html.unescape(match.group(1))),
+        "console": [line for line in console if DRIVER_NOTICE not in line],
+        "image": read_png(screenshot),
+    }
+
+
+@pytest.fixture(scope="module")
+def artefacts(tmp_path_factory) -> Path:
+    folder = os.environ.get("URBLC_VIEW_ARTIFACTS")
+    if folder:
+        Path(folder).mkdir(parents=True, exist_ok=True)
+        return Path(folder)
+    return tmp_path_factory.mktemp("view-browser")
+
+
+@pytest.fixture(scope="module")
+def pages(bluerov2, artefacts):
+    """The design page and the playback page of a 5 s yaw run of the bundled BlueROV2."""
+    profile = find_profile(bluerov2, "yaw")
+    source = ProfileSource(profile, bluerov2, bluerov2.control_period, 5.0)
+    traj = simulate(bluerov2, source, 5.0)
+    csv = artefacts / "yaw.csv"
+    write_csv(bluerov2, traj, csv)
+    design, playback = artefacts / "design.html", artefacts / "playback.html"
+    write_html(design, design_view(bluerov2))
+    write_html(playback, playback_view(bluerov2, csv))
+    head = csv.read_text().splitlines()[0].split(",")
+    return {
+        "design": design,
+        "playback": playback,
+        "head": head,
+        "table": np.loadtxt(csv, delimiter=",", skiprows=1),
+    }
+
+
+def colours(image: np.ndarray) -> int:
+    return len(np.unique(image[..., :3].reshape(-1, 3), axis=0))
+
+
+def yellow_pixels(image: np.ndarray) -> int:
+    """The BlueROV2's foam blocks (rgba 0.95 0.8 0.1): the vehicle is drawn, in colour."""
+    r, g, b = (image[..., k].astype(int) for k in range(3))
+    return int(np.sum((r > 140) & (g > 110) & (b < 80) & (r - b > 90)))
+
+
+def test_design_view_renders_from_file_with_no_console_output(pages, artefacts):
+    shot = artefacts / "design.png"
+    result = open_page(pages["design"], "", shot)
+    state = result["state"]
+    assert result["console"] == []
+    assert state["ready"] is True and state["errors"] == [] and state["kind"] == "design"
+    image = result["image"]
+    assert image.shape[:2] == (SIZE[1], SIZE[0])
+    assert colours(image) > 200, "the canvas looks blank"
+    assert yellow_pixels(image) > 500, "the vehicle's yellow foam is not visible"
+    assert np.mean(np.all(image[..., :3] == image[0, 0, :3], axis=-1)) < 0.9  # not one colour
+
+
+def test_playback_scrubber_moves_the_vehicle(pages, artefacts):
+    head, table = pages["head"], pages["table"]
+    cols = [head.index(c) for c in ("x [m]", "y [m]", "z [m]")]
+    quat = [head.index(c) for c in ("qx [1]", "qy [1]", "qz [1]", "qw [1]")]
+    early = open_page(pages["playback"], "t=0", artefacts / "playback-t0.png")
+    late = open_page(pages["playback"], "t=2.5", artefacts / "playback-t2.5.png")
+    for result in (early, late):
+        assert result["console"] == []
+        state = result["state"]
+        assert state["ready"] is True and state["errors"] == [] and state["playing"] is False
+        assert state["frames"] == len(table)
+        assert colours(result["image"]) > 200
+        assert yellow_pixels(result["image"]) > 300
+    for result, t in ((early, 0.0), (late, 2.5)):
+        state = result["state"]
+        row = table[int(np.argmin(np.abs(table[:, 0] - t)))]
+        assert state["time"] == pytest.approx(t)
+        np.testing.assert_allclose(state["pose"]["position"], row[cols], atol=1e-6)
+        q = np.array(state["pose"]["quaternion"])
+        assert min(np.abs(q - row[quat]).max(), np.abs(q + row[quat]).max()) < 1e-6
+    # the pose moved (the yaw profile spins the vehicle), and so did the picture
+    assert (
+        np.linalg.norm(
+            np.subtract(late["state"]["pose"]["quaternion"], early["state"]["pose"]["quaternion"])
+        )
+        > 0.1
+    )
+    a, b = early["image"][..., :3].astype(int), late["image"][..., :3].astype(int)
+    changed = np.mean(np.any(np.abs(a - b) > 24, axis=-1))
+    assert changed > 0.01, f"only {changed:.2%} of the pixels changed"
+
+
+def test_playback_interpolates_between_rows(pages, artefacts):
+    head, table = pages["head"], pages["table"]
+    x = head.index("x [m]")
+    k = int(np.searchsorted(table[:, 0], 1.0))
+    t = 0.5 * (table[k, 0] + table[k + 1, 0])
+    state = open_page(pages["playback"], f"t={t}", artefacts / "playback-mid.png")["state"]
+    assert state["time"] == pytest.approx(t)
+    assert state["pose"]["position"][0] == pytest.approx(0.5 * (table[k, x] + table[k + 1, x]))
+    roll, pitch, yaw = state["rpy"]
+    q = np.array(state["pose"]["quaternion"])
+    assert np.linalg.norm(q) == pytest.approx(1.0)
+    yaw_rows = np.degrees(table[k : k + 2, head.index("yaw [rad]")])
+    assert min(yaw_rows) - 1e-6 <= yaw <= max(yaw_rows) + 1e-6
+    assert abs(roll) < 30 and abs(pitch) < 30
+
+
+def test_a_time_past_the_end_is_clamped(pages, artefacts):
+    state = open_page(pages["playback"], "t=1e9", artefacts / "playback-end.png")["state"]
+    assert state["time"] == pytest.approx(pages["table"][-1, 0])
+
+
+def test_playback_plays_on_open(pages, artefacts):
+    """With no #t the page plays at once; #speed sets the speed (virtual time runs here)."""
+    state = open_page(pages["playback"], "speed=4", artefacts / "playback-playing.png")["state"]
+    assert state["speed"] == 4 and state["errors"] == []
+    assert state["time"] > 0.5

@@ -1,0 +1,204 @@
+"""Joystick and RC input -> normalised 6-DOF demand, by the vehicle's ``joystick`` section.
+
+``JoystickMap`` reads the resolved mapping a ``CompiledVehicle`` carries (plain data, see
+``urblc.schema.joystick.JoystickSpec.mapping``; no pydantic needed) and turns a
+``sensor_msgs/Joy`` message (axes, buttons) or an RC override (PWM channels) into a demand
+[surge, sway, heave, roll, pitch, yaw], each in [−1, 1]. The demand then goes through
+``vehicle.allocation.demand_to_command`` like a profile's.
+
+Per demand axis: each input is read (a stick axis as it is, clipped to [−1, 1]; a trigger
+as (1 − a)/2, 0 at rest and 1 fully pressed; a button as 1 while pressed), its dead zone
+applied (|x| ≤ d counts as 0, the rest is rescaled to reach 1 at full travel), the inputs
+summed (``axis`` − ``minus_axis`` + ``button`` − ``minus_button``), then multiplied by
+``sign`` and ``gain`` and clipped to [−1, 1]. An input the message does not have (an index
+beyond its axes or buttons) or a non-finite reading counts as at rest: it adds 0. RC: the
+reading is (PWM − neutral) / span, clipped to [−1, 1]; a channel of 0 or 65535 (mavros
+``OverrideRCIn``'s "release" / "no change"), or beyond the message's channels, is neutral.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from urblc.compile.vehicle import CompiledVehicle
+
+DOFS = ("surge", "sway", "heave", "roll", "pitch", "yaw")
+RC_RELEASE = 0  # OverrideRCIn.CHAN_RELEASE: hand the channel back to the real RC
+RC_NO_CHANGE = 65535  # OverrideRCIn.CHAN_NOCHANGE: keep what the channel had
+_JOY_KEYS = {
+    "axis": "index",
+    "minus_axis": "index",
+    "trigger": "bool",
+    "button": "index",
+    "minus_button": "index",
+    "sign": "sign",
+    "dead_zone": "dead_zone",
+    "gain": "gain",
+}
+_RC_KEYS = {"channel": "channel", "sign": "sign", "dead_zone": "dead_zone", "gain": "gain"}
+
+
+_EXPECTED = {
+    "index": "an index >= 0 or null",
+    "channel": "a channel number >= 1",
+    "bool": "true or false",
+    "sign": "1 or -1",
+    "dead_zone": "a number in [0, 1)",
+    "gain": "a number >= 0",
+}
+
+
+def _is_number(value: Any) -> bool:
+    return (
+        not isinstance(value, bool) and isinstance(value, int | float) and bool(np.isfinite(value))
+    )
+
+
+def _check_value(kind: str, value: Any, where: str) -> None:
+    ok = {
+        "index": value is None or (type(value) is int and value >= 0),
+        "channel": type(value) is int and value >= 1,
+        "bool": isinstance(value, bool),
+        "sign": value in (1, -1) and not isinstance(value, bool),
+        "dead_zone": _is_number(value) and 0 <= value < 1,
+        "gain": _is_number(value) and value >= 0,
+    }[kind]
+    if not ok:
+        raise ValueError(f"{where} is {value!r}, expected {_EXPECTED[kind]}")
+
+
+def _check_entries(entries: Any, keys: dict[str, str], where: str) -> None:
+    if not isinstance(entries, dict) or set(entries) != set(DOFS):
+        raise ValueError(f"{where} must map each of {', '.join(DOFS)}")
+    for dof, entry in entries.items():
+        if entry is None:
+            continue
+        if not isinstance(entry, dict) or set(entry) != set(keys):
+            raise ValueError(f"{where}.{dof} must have the keys {', '.join(keys)}")
+        for key, kind in keys.items():
+            _check_value(kind, entry[key], f"{where}.{dof}.{key}")
+
+
+def check_mapping(mapping: Any) -> None:
+    """Raise ``ValueError`` unless ``mapping`` is a resolved joystick mapping."""
+    if not isinstance(mapping, dict) or not {"axes", "rc"} <= set(mapping):
+        raise ValueError("joystick mapping must have 'axes' and 'rc'")
+    _check_entries(mapping["axes"], _JOY_KEYS, "joystick.axes")
+    rc = mapping["rc"]
+    if not isinstance(rc, dict) or not {"neutral", "span", "channels"} <= set(rc):
+        raise ValueError("joystick.rc must have 'neutral', 'span' and 'channels'")
+    for key in ("neutral", "span"):
+        if not (_is_number(rc[key]) and rc[key] > 0):
+            raise ValueError(f"joystick.rc.{key} is {rc[key]!r}, expected a positive number")
+    _check_entries(rc["channels"], _RC_KEYS, "joystick.rc.channels")
+
+
+def _dead(x: np.ndarray, zone: float) -> np.ndarray:
+    """Scaled dead zone: |x| ≤ zone -> 0, then linear up to 1 at |x| = 1."""
+    if zone <= 0:
+        return x
+    return np.sign(x) * np.maximum(np.abs(x) - zone, 0.0) / (1.0 - zone)
+
+
+def _rows(values: Sequence[Sequence[float]] | np.ndarray, fill: float) -> np.ndarray:
+    """Rows of possibly different lengths -> a float matrix, padded with ``fill``."""
+    if isinstance(values, np.ndarray) and values.ndim == 2:
+        return values.astype(float)
+    rows = [np.asarray(row, dtype=float).ravel() for row in values]
+    width = max((len(row) for row in rows), default=0)
+    out = np.full((len(rows), width), fill)
+    for i, row in enumerate(rows):
+        out[i, : len(row)] = row
+    return out
+
+
+class JoystickMap:
+    """A vehicle's joystick mapping: Joy messages and RC channels -> demand."""
+
+    def __init__(self, mapping: dict[str, Any]) -> None:
+        check_mapping(mapping)
+        self.mapping = mapping
+        self.axes: dict[str, dict[str, Any] | None] = mapping["axes"]
+        rc = mapping["rc"]
+        self.neutral = float(rc["neutral"])
+        self.span = float(rc["span"])
+        self.channels: dict[str, dict[str, Any] | None] = rc["channels"]
+
+    @classmethod
+    def for_vehicle(cls, vehicle: CompiledVehicle) -> JoystickMap:
+        """The mapping of a compiled vehicle."""
+        return cls(vehicle.joystick)
+
+    # --- Joy ------------------------------------------------------------------------------
+
+    def demands_from_joy(
+        self,
+        axes: Sequence[Sequence[float]] | np.ndarray,
+        buttons: Sequence[Sequence[int]] | np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Demands (m, 6) for m Joy messages: rows of axes and of buttons.
+
+        Rows may differ in length: what a row lacks is at rest.
+        """
+        A = _rows(axes, np.nan)
+        m = len(A)
+        B = _rows(buttons if buttons is not None else [[] for _ in range(m)], 0.0)
+        if len(B) != m:
+            raise ValueError(f"{m} rows of axes but {len(B)} rows of buttons")
+        out = np.zeros((m, 6))
+        for j, dof in enumerate(DOFS):
+            entry = self.axes[dof]
+            if entry is None:
+                continue
+            zone = float(entry["dead_zone"])
+            value = np.zeros(m)
+            for key, sign in (("axis", 1.0), ("minus_axis", -1.0)):
+                index = entry[key]
+                if index is None or index >= A.shape[1]:
+                    continue
+                a = A[:, index]
+                finite = np.isfinite(a)
+                a = np.clip(np.where(finite, a, 0.0), -1.0, 1.0)
+                reading = (1.0 - a) / 2.0 if entry["trigger"] else a
+                value += sign * np.where(finite, _dead(reading, zone), 0.0)
+            for key, sign in (("button", 1.0), ("minus_button", -1.0)):
+                index = entry[key]
+                if index is None or index >= B.shape[1]:
+                    continue
+                value += sign * (B[:, index] != 0)
+            out[:, j] = np.clip(entry["sign"] * entry["gain"] * value, -1.0, 1.0) + 0.0  # no −0
+        return out
+
+    def demand_from_joy(
+        self, axes: Sequence[float], buttons: Sequence[int] | None = None
+    ) -> np.ndarray:
+        """Demand (6,) for one Joy message: its ``axes`` and ``buttons``."""
+        return self.demands_from_joy([axes], [buttons if buttons is not None else []])[0]
+
+    # --- RC -------------------------------------------------------------------------------
+
+    def demands_from_rc(self, channels: Sequence[Sequence[int]] | np.ndarray) -> np.ndarray:
+        """Demands (m, 6) for m RC overrides (rows of PWM [µs], channel 1 first)."""
+        C = _rows(channels, np.nan)
+        m = len(C)
+        out = np.zeros((m, 6))
+        for j, dof in enumerate(DOFS):
+            entry = self.channels[dof]
+            if entry is None or entry["channel"] > C.shape[1]:
+                continue
+            pwm = C[:, entry["channel"] - 1]
+            neutral = ~np.isfinite(pwm) | (pwm == RC_RELEASE) | (pwm == RC_NO_CHANGE)
+            reading = np.clip(
+                (np.where(neutral, self.neutral, pwm) - self.neutral) / self.span, -1.0, 1.0
+            )
+            value = _dead(reading, float(entry["dead_zone"]))
+            out[:, j] = np.clip(entry["sign"] * entry["gain"] * value, -1.0, 1.0) + 0.0  # no −0
+        return out
+
+    def demand_from_rc(self, channels: Sequence[int]) -> np.ndarray:
+        """Demand (6,) for one RC override: PWM per channel [µs], channel 1 first."""
+        return self.demands_from_rc([channels])[0]
