@@ -195,8 +195,10 @@ def simulate(
         qs[row], ys[row], us[row] = q_row, y_row, u
         row += 1
 
+    upcoming: np.ndarray | None = None  # the next period's command, if already read
     while k < periods:
-        u = source.command(k * period)
+        u = upcoming if upcoming is not None else source.command(k * period)
+        upcoming = None
         end = min(periods, held(k, period)) if held is not None else k + 1
         end = max(end, k + 1)
         due = [times[r] for r in range(row, rows) if row_periods[r] <= end]
@@ -212,6 +214,8 @@ def simulate(
             if lag > 0:
                 time.sleep(lag)
         if end < periods and row_periods[row - 1] == end:
-            us[row - 1] = source.command(end * period)  # a row shows the command from then on
+            # a row shows the command from then on; read it once (a live source may change)
+            upcoming = source.command(end * period)
+            us[row - 1] = upcoming
         k = end
     return Trajectory(times, qs, ys, us, integrator.steps)
