@@ -1085,16 +1085,10 @@ URDF_CASES = [
         BadUrdf(
             edit('<mass value="0.25"/>', "<mass/>", URDF_TEXT),
             "link bottom_plate",
-            re.escape("mass must be a non-negative number of kg; <mass> has no value"),
+            re.escape("<mass> has no value attribute"),
             line=MASS_LINE,
         ),
         id="mass-without-value",
-        marks=pytest.mark.xfail(
-            strict=True,
-            reason="'<mass/>' says 'mass must be a non-negative number of kg, got None': "
-            "None is Python, not anything in the file; should say the <mass> has no value "
-            "(the wording here is a suggestion)",
-        ),
     ),
     pytest.param(
         BadUrdf(
