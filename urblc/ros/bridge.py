@@ -237,14 +237,10 @@ class Relay:
     def start(self) -> None:
         """Listen (server: raises ``OSError`` if the port is taken) and start the threads."""
         if self.mode == "server":
-            sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-            sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-            try:
-                sock.bind((self.host, self.port))
-                sock.listen(4)
-            except OSError:
-                sock.close()
-                raise
+            family = socket.getaddrinfo(
+                self.host, self.port, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE
+            )[0][0]
+            sock = socket.create_server((self.host, self.port), family=family, backlog=4)
             sock.settimeout(IO_TIMEOUT)
             self._listener = sock
             self.port = sock.getsockname()[1]
@@ -266,10 +262,17 @@ class Relay:
                 thread.join(timeout=2 * IO_TIMEOUT + 1.0)
 
     def command(self, frame: dict[str, Any]) -> None:
-        """Make ``frame`` the latest command (numbered) and send it now if connected."""
+        """Make ``frame`` the latest command (numbered) and send it now if connected.
+
+        Raises ``ValueError`` for a frame the wire cannot carry (over ``MAX_FRAME``).
+        """
         with self._lock:
+            latest = {**frame, "seq": self._seq + 1}
+            try:
+                protocol.encode(latest)
+            except protocol.ProtocolError as err:
+                raise ValueError(str(err)) from None
             self._seq += 1
-            latest = {**frame, "seq": self._seq}
             self._latest = latest
             conn = self._conn
         if conn is not None:
@@ -364,7 +367,10 @@ class Relay:
             except protocol.ProtocolError as err:
                 self._warn("state", f"bad state frame from {conn.peer} ignored: {err}")
                 return
-            self.on_state(state)
+            try:
+                self.on_state(state)
+            except Exception as err:  # e.g. publishing while ROS shuts down
+                self._warn("publish", f"state not published: {type(err).__name__}: {err}")
         elif frame.get("hello") == "simulator":
             if frame.get("urblc") != protocol.VERSION:
                 self.log.error(
@@ -528,11 +534,9 @@ def main(argv: list[str] | None = None) -> int:
 
     def forward(build: Callable[[], dict[str, Any]], topic: str) -> None:
         try:
-            frame = build()
+            relay.command(build())
         except ValueError as err:
             rospy.logwarn_throttle(WARN_EVERY, f"{topic}: message ignored: {err}")
-            return
-        relay.command(frame)
 
     rospy.Subscriber(
         "joy", Joy, lambda m: forward(lambda: joy_frame(m.axes, m.buttons), "joy"), queue_size=1
@@ -564,7 +568,7 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     rospy.on_shutdown(relay.stop)
     if mode == "server":
-        url = f"tcp://{host}:{relay.port}"
+        url = f"tcp://{f'[{host}]' if ':' in host else host}:{relay.port}"
         rospy.loginfo(f"urblc bridge listening on {url}: urblc run --control {url}")
     rospy.spin()
     relay.stop()
