@@ -124,6 +124,19 @@ def _timing_options(func):
     return func
 
 
+def _link_logging() -> None:
+    """Show the live link's news (linked, dropped, rejected frames) on stderr, one line each."""
+    import logging
+
+    log = logging.getLogger("urblc.link")
+    if not log.handlers:
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(logging.Formatter("urblc: %(message)s"))
+        log.addHandler(handler)
+        log.setLevel(logging.INFO)
+        log.propagate = False
+
+
 def _check_duration(duration: float | None) -> None:
     if duration is not None and not (duration > 0 and math.isfinite(duration)):
         raise UrblcError(f"duration must be a positive number of seconds, got {duration}")
@@ -233,6 +246,7 @@ def run(
     from urblc.runtime.commands import command_mapper
 
     assert control is not None
+    _link_logging()
     target = output if output is not None else Path("live.csv")
     live = open_control_url(
         control,
@@ -312,6 +326,7 @@ def serve(
         compiled, step=step, output_period=output_period, tolerance=tolerance
     )
     target = output if output is not None else Path("live.csv")
+    _link_logging()
     server = TcpServerSource(
         port,
         host,
