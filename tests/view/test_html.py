@@ -16,15 +16,8 @@ from urblc.resolve import find_profile
 from urblc.runtime.commands import ProfileSource
 from urblc.runtime.recorder import write_csv
 from urblc.runtime.simulate import simulate
-from urblc.view.html import (
-    design_view,
-    link_placements,
-    matrix_quaternion,
-    page_data,
-    playback_view,
-    rpy_matrix,
-    write_html,
-)
+from urblc.view.html import design_view, page_data, playback_view, write_html
+from urblc.view.scene import link_placements, matrix_quaternion, rpy_matrix
 
 # The only http(s) text allowed outside the licence comment: XML namespace names inside
 # three.js (document.createElementNS), identifiers that are never fetched.
@@ -271,7 +264,7 @@ def test_meshes_spheres_and_missing_files(bluerov2, tmp_path):
 
 def test_the_urdf_folder_comes_from_the_overlay(bluerov2, tmp_path):
     """A mesh next to the bundled URDF is found with no urdf_dir (overlay's `urdf:` key)."""
-    from urblc.view.html import _urdf_dir
+    from urblc.view.scene import _urdf_dir
 
     folder = _urdf_dir(bluerov2)
     assert folder is not None and (folder / "bluerov2.urdf").is_file()

@@ -12,19 +12,16 @@ from collections.abc import Sequence
 
 from urblc.errors import UrblcError
 from urblc.link.sources import (
-    _CONNECTING,
     _SELECT_MAX,
     BACKOFF_MAX,
     BACKOFF_MIN,
     CONNECT_TIMEOUT,
     HELLO_TIMEOUT,
     HOLD,
-    StreamSource,
     ToCommand,
-    _Conn,
-    _tune,
     log,
 )
+from urblc.link.stream import _CONNECTING, StreamSource, _Conn, _tune
 
 _IN_PROGRESS = (0, errno.EINPROGRESS, errno.EWOULDBLOCK, errno.EALREADY)
 

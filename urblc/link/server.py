@@ -7,16 +7,8 @@ import time
 from collections.abc import Sequence
 
 from urblc.errors import UrblcError
-from urblc.link.sources import (
-    _HELLO,
-    HELLO_TIMEOUT,
-    HOLD,
-    MAX_PENDING,
-    StreamSource,
-    ToCommand,
-    _tune,
-    log,
-)
+from urblc.link.sources import HELLO_TIMEOUT, HOLD, MAX_PENDING, ToCommand, log
+from urblc.link.stream import _HELLO, StreamSource, _tune
 
 
 class TcpServerSource(StreamSource):

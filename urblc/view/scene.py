@@ -1,0 +1,430 @@
+"""The scene of a view: a compiled vehicle's shapes and marks, a trajectory's playback data.
+
+The vehicle drawn is the compiled one: its URDF text (``CompiledVehicle.urdf_text``, the
+same in an overlay build and in a build artifact) gives the shapes, each link placed in the
+root frame by its chain of fixed-joint origins; the centres of gravity and buoyancy and the
+thruster axes and rotor centres are the compiled values.
+
+``vehicle_data`` and ``trajectory_data`` return the ``vehicle``/``notes`` and the
+``trajectory`` parts of a page's data block (``urblc.view.html`` describes the block and
+writes the page).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from urblc.errors import UrblcError
+
+if TYPE_CHECKING:
+    from urblc.compile.vehicle import CompiledVehicle
+
+MAX_MESH_FACES = 200_000  # larger meshes are drawn as their bounding box
+PLACEHOLDER_SIZE = 0.05  # [m] edge of the box drawn for a mesh that cannot be read
+MESH_FORMATS = (".stl", ".obj")
+
+
+# --------------------------------------------------------------------------------------------
+# geometry helpers
+
+
+def rpy_matrix(rpy: np.ndarray | list[float]) -> np.ndarray:
+    """URDF rpy (fixed axes x, y, z) -> rotation matrix R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    r, p, y = (float(a) for a in rpy)
+    cr, sr = math.cos(r), math.sin(r)
+    cp, sp = math.cos(p), math.sin(p)
+    cy, sy = math.cos(y), math.sin(y)
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+def matrix_quaternion(R: np.ndarray) -> list[float]:
+    """Rotation matrix -> unit quaternion (x, y, z, w), w >= 0."""
+    m = np.asarray(R, dtype=float)
+    trace = m[0, 0] + m[1, 1] + m[2, 2]
+    if trace > 0:
+        s = 2.0 * math.sqrt(1.0 + trace)
+        q = [(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, s / 4]
+    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
+        q = [s / 4, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s]
+    elif m[1, 1] > m[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2])
+        q = [(m[0, 1] + m[1, 0]) / s, s / 4, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s]
+    else:
+        s = 2.0 * math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
+        q = [(m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, s / 4, (m[1, 0] - m[0, 1]) / s]
+    q_arr = np.array(q)
+    q_arr /= np.linalg.norm(q_arr)
+    if q_arr[3] < 0:
+        q_arr = -q_arr
+    return [float(v) for v in q_arr]
+
+
+def _origin(element) -> np.ndarray:
+    """4×4 transform of an ``<origin xyz rpy>`` child (identity if absent)."""
+    T = np.eye(4)
+    origin = element.find("origin") if element is not None else None
+    if origin is not None:
+        T[:3, :3] = rpy_matrix(_numbers(origin.get("rpy"), 3, 0.0))
+        T[:3, 3] = _numbers(origin.get("xyz"), 3, 0.0)
+    return T
+
+
+def _numbers(text: str | None, n: int, default: float) -> list[float]:
+    if text is None:
+        return [default] * n
+    values = [float(v) for v in text.split()]
+    if len(values) != n:
+        raise ValueError(f"expected {n} numbers, got {text!r}")
+    return values
+
+
+def _round(values, digits: int = 6) -> list[float]:
+    return [round(float(v), digits) for v in np.asarray(values, dtype=float).ravel()]
+
+
+# --------------------------------------------------------------------------------------------
+# the vehicle
+
+
+def link_placements(urdf_text: str) -> tuple[str, dict[str, np.ndarray]]:
+    """Root link and each link's 4×4 placement in the root frame (fixed-joint origin chain)."""
+    from lxml import etree
+
+    root = etree.fromstring(urdf_text.encode("utf-8"))
+    links = [link.get("name") for link in root.iter("link")]
+    children: dict[str, list[tuple[str, np.ndarray]]] = {name: [] for name in links}
+    has_parent: set[str] = set()
+    for joint in root.iter("joint"):
+        parent = joint.find("parent").get("link")
+        child = joint.find("child").get("link")
+        children.setdefault(parent, []).append((child, _origin(joint)))
+        has_parent.add(child)
+    roots = [name for name in links if name not in has_parent]
+    if len(roots) != 1:
+        raise UrblcError(f"URDF must have exactly one root link, found {roots}")
+    placements = {roots[0]: np.eye(4)}
+    stack = [roots[0]]
+    while stack:
+        parent = stack.pop()
+        for child, T in children.get(parent, []):
+            if child in placements:  # a loop; read_urdf refuses these, never reached
+                continue
+            placements[child] = placements[parent] @ T
+            stack.append(child)
+    return roots[0], placements
+
+
+def _colours(root) -> dict[str, list[float]]:
+    colours = {}
+    for material in root.findall("material"):
+        colour = material.find("color")
+        if material.get("name") and colour is not None:
+            colours[material.get("name")] = _numbers(colour.get("rgba"), 4, 1.0)
+    return colours
+
+
+def _visual_colour(visual, colours: dict[str, list[float]]) -> list[float]:
+    material = visual.find("material")
+    if material is not None:
+        colour = material.find("color")
+        if colour is not None:
+            return _numbers(colour.get("rgba"), 4, 1.0)
+        if material.get("name") in colours:
+            return colours[material.get("name")]
+    return [0.6, 0.6, 0.6, 1.0]
+
+
+def _mesh_path(filename: str, urdf_dir: Path | None) -> Path | None:
+    """The file a URDF mesh name refers to, if it can be found on disk."""
+    candidates: list[Path] = []
+    if filename.startswith("file://"):
+        candidates.append(Path(filename[len("file://") :]))
+    elif filename.startswith("package://"):
+        package, _, rest = filename[len("package://") :].partition("/")
+        if urdf_dir is not None:
+            for folder in (urdf_dir, *urdf_dir.parents):
+                candidates.append(folder / package / rest)
+                if folder.name == package:
+                    candidates.append(folder / rest)
+            candidates.append(urdf_dir / rest)
+    else:
+        path = Path(filename)
+        if path.is_absolute():
+            candidates.append(path)
+        elif urdf_dir is not None:
+            candidates.append(urdf_dir / path)
+    return next((c for c in candidates if c.is_file()), None)
+
+
+def _mesh_visual(
+    geometry, urdf_dir: Path | None, link: str, notes: list[str]
+) -> tuple[dict[str, Any], np.ndarray]:
+    """A mesh visual (vertex/face arrays) or a labelled box; with its local corner points."""
+    filename = geometry.get("filename", "")
+    scale = np.array(_numbers(geometry.get("scale"), 3, 1.0))
+    path = _mesh_path(filename, urdf_dir)
+    problem = None
+    if path is None:
+        problem = "file not found"
+    else:
+        try:
+            import trimesh  # comes with yourdfpy
+
+            mesh: Any = trimesh.load(str(path), force="mesh")
+            vertices = np.asarray(mesh.vertices, dtype=np.float64) * scale
+            faces = np.asarray(mesh.faces, dtype=np.int64)
+        except Exception as err:  # trimesh raises many kinds for unreadable files
+            problem = f"cannot be read ({type(err).__name__})"
+        else:
+            if len(faces) == 0:
+                problem = "has no faces"
+            elif path.suffix.lower() not in MESH_FORMATS or len(faces) > MAX_MESH_FACES:
+                lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+                why = (
+                    f"{len(faces)} faces, more than {MAX_MESH_FACES}"
+                    if len(faces) > MAX_MESH_FACES
+                    else f"{path.suffix} is not STL/OBJ"
+                )
+                notes.append(f"{link}: mesh {filename} ({why}) is drawn as its bounding box")
+                box = {"shape": "box", "size": _round(hi - lo), "offset": _round((hi + lo) / 2)}
+                box["label"] = f"{link}: {Path(filename).name}"
+                return box, np.array([lo, hi])
+            else:
+                visual = {
+                    "shape": "mesh",
+                    "file": filename,
+                    "vertices": _round(vertices),
+                    "faces": [int(i) for i in faces.ravel()],
+                }
+                return visual, np.array([vertices.min(axis=0), vertices.max(axis=0)])
+    notes.append(
+        f"{link}: mesh {filename} {problem}; drawn as a {PLACEHOLDER_SIZE * 100:.0f} cm box"
+    )
+    half = PLACEHOLDER_SIZE / 2
+    box = {
+        "shape": "box",
+        "size": [PLACEHOLDER_SIZE] * 3,
+        "label": f"{link}: {Path(filename).name or filename} (missing)",
+    }
+    return box, np.array([[-half] * 3, [half] * 3])
+
+
+def _visuals(
+    urdf_text: str, urdf_dir: Path | None, notes: list[str]
+) -> tuple[str, list[dict[str, Any]], np.ndarray]:
+    """Per link its visuals placed in the root frame; the root link; the visuals' bounds."""
+    from lxml import etree
+
+    root = etree.fromstring(urdf_text.encode("utf-8"))
+    root_link, placements = link_placements(urdf_text)
+    colours = _colours(root)
+    out = []
+    corners: list[np.ndarray] = []
+    for link in root.iter("link"):
+        name = link.get("name")
+        X = placements.get(name, np.eye(4))
+        visuals = []
+        for visual in link.findall("visual"):
+            geometry = visual.find("geometry")
+            shape = geometry[0] if geometry is not None and len(geometry) else None
+            if shape is None or not isinstance(shape.tag, str):
+                notes.append(f"{name}: a visual has no geometry; not drawn")
+                continue
+            if shape.tag == "box":
+                size = np.array(_numbers(shape.get("size"), 3, 0.0))
+                item: dict[str, Any] = {"shape": "box", "size": _round(size)}
+                local = np.array([-size / 2, size / 2])
+            elif shape.tag == "cylinder":
+                r, length = float(shape.get("radius", 0)), float(shape.get("length", 0))
+                item = {"shape": "cylinder", "radius": r, "length": length}
+                local = np.array([[-r, -r, -length / 2], [r, r, length / 2]])
+            elif shape.tag == "sphere":
+                r = float(shape.get("radius", 0))
+                item = {"shape": "sphere", "radius": r}
+                local = np.array([[-r] * 3, [r] * 3])
+            elif shape.tag == "mesh":
+                item, local = _mesh_visual(shape, urdf_dir, name, notes)
+            else:
+                notes.append(f"{name}: visual geometry <{shape.tag}> is not drawn")
+                continue
+            T = X @ _origin(visual)
+            if "offset" in item:  # a mesh's bounding box: its centre in the visual frame
+                T = T.copy()
+                T[:3, 3] = T[:3, :3] @ np.array(item.pop("offset")) + T[:3, 3]
+                local = local - (local[0] + local[1]) / 2
+            item["position"] = _round(T[:3, 3])
+            item["quaternion"] = _round(matrix_quaternion(T[:3, :3]), 9)
+            item["color"] = _round(_visual_colour(visual, colours), 4)
+            visuals.append(item)
+            lo, hi = local
+            box = np.array(
+                [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+            )
+            corners.append(box @ T[:3, :3].T + T[:3, 3])
+        out.append({"name": name, "visuals": visuals})
+    if not corners:
+        bounds = np.array([[-0.1] * 3, [0.1] * 3])
+    else:
+        points = np.vstack(corners)
+        bounds = np.array([points.min(axis=0), points.max(axis=0)])
+    return root_link, out, bounds
+
+
+def _urdf_dir(vehicle: CompiledVehicle) -> Path | None:
+    """The URDF's folder, from the overlay's ``urdf:`` key, if the overlay still exists."""
+    source = Path(vehicle.source)
+    try:
+        import yaml
+
+        spec = yaml.safe_load(source.read_text(encoding="utf-8"))
+        return (source.parent / str(spec["urdf"])).resolve().parent
+    except Exception:  # no overlay any more (an artifact moved elsewhere), or not readable
+        return None
+
+
+def vehicle_data(vehicle: CompiledVehicle, urdf_dir: Path | str | None) -> dict[str, Any]:
+    """The ``vehicle`` and ``notes`` entries of a page's data block."""
+    notes: list[str] = []
+    folder = Path(urdf_dir) if urdf_dir is not None else _urdf_dir(vehicle)
+    root, links, bounds = _visuals(vehicle.urdf_text, folder, notes)
+    thrusters = [
+        {"name": name, "position": _round(pos), "axis": _round(axis, 9)}
+        for name, pos, axis in zip(
+            vehicle.thruster_names,
+            vehicle.thruster_positions,
+            vehicle.thruster_axes,
+            strict=True,
+        )
+    ]
+    return {
+        "vehicle": {
+            "name": vehicle.name,
+            "description": vehicle.description,
+            "root": root,
+            "mass": float(vehicle.mass),
+            "volume": float(vehicle.volume),
+            "net_buoyancy": float(vehicle.net_buoyancy),
+            "cg": _round(vehicle.cg),
+            "cb": _round(vehicle.cb),
+            "links": links,
+            "thrusters": thrusters,
+            "bounds": {"min": _round(bounds[0]), "max": _round(bounds[1])},
+        },
+        "notes": notes,
+    }
+
+
+# --------------------------------------------------------------------------------------------
+# the trajectory
+
+_POSE_COLUMNS = ["x [m]", "y [m]", "z [m]", "qx [1]", "qy [1]", "qz [1]", "qw [1]"]
+
+
+def _read_csv(path: Path) -> tuple[list[str], np.ndarray]:
+    try:
+        with path.open(encoding="utf-8") as stream:
+            head = stream.readline().strip().split(",")
+            table = np.loadtxt(stream, delimiter=",", ndmin=2)
+    except FileNotFoundError:
+        raise UrblcError(f"{path}: trajectory CSV not found") from None
+    except (OSError, ValueError, UnicodeDecodeError) as err:
+        raise UrblcError(f"{path}: not a urblc trajectory CSV ({err})") from None
+    if table.size and table.shape[1] != len(head):
+        raise UrblcError(
+            f"{path}: not a urblc trajectory CSV ({table.shape[1]} values a row, "
+            f"{len(head)} columns in the header)"
+        )
+    return head, table
+
+
+def _from_columns(
+    vehicle: CompiledVehicle, head: list[str], table: np.ndarray, where: str
+) -> dict[str, Any]:
+    index = {name: k for k, name in enumerate(head)}
+    for name in ["time [s]", *_POSE_COLUMNS]:
+        if name not in index:
+            raise UrblcError(f"{where}: not a urblc trajectory (no column '{name}')")
+    listed = [name[: -len("_thrust [N]")] for name in head if name.endswith("_thrust [N]")]
+    if listed and listed != list(vehicle.thruster_names):
+        raise UrblcError(
+            f"{where}: its thrusters ({', '.join(listed)}) are not those of vehicle "
+            f"{vehicle.name} ({', '.join(vehicle.thruster_names)}); view it with the vehicle "
+            "that flew it"
+        )
+    thrust = (
+        np.column_stack([table[:, index[f"{name}_thrust [N]"]] for name in listed])
+        if listed
+        else None
+    )
+    return {
+        "time": table[:, index["time [s]"]],
+        "position": table[:, [index[c] for c in _POSE_COLUMNS[:3]]],
+        "quaternion": table[:, [index[c] for c in _POSE_COLUMNS[3:]]],
+        "thrust": thrust,
+    }
+
+
+def trajectory_data(vehicle: CompiledVehicle, source: Any) -> dict[str, Any]:
+    """The ``trajectory`` entry of a page's data block; ``UrblcError`` if it is not one."""
+    if isinstance(source, str | Path):
+        path = Path(source)
+        head, table = _read_csv(path)
+        arrays = _from_columns(vehicle, head, table, str(path))
+        label = path.name
+    elif isinstance(source, Mapping):
+        arrays = dict(source)
+        label = str(arrays.pop("source", "trajectory"))
+    elif hasattr(source, "q") and hasattr(source, "time"):  # a runtime Trajectory
+        from urblc.runtime.recorder import columns
+
+        head, table = columns(vehicle, source)
+        arrays = _from_columns(vehicle, head, table, "trajectory")
+        label = "simulated trajectory"
+    else:
+        raise TypeError(f"cannot view a trajectory from {type(source).__name__}")
+    try:
+        time = np.asarray(arrays["time"], dtype=float).reshape(-1)
+        n = len(time)
+        position = np.asarray(arrays["position"], dtype=float).reshape(n, 3)
+        quaternion = np.asarray(arrays["quaternion"], dtype=float).reshape(n, 4)
+        thrust = arrays.get("thrust")
+        m = len(vehicle.thruster_names)
+        thrust = None if thrust is None else np.asarray(thrust, dtype=float).reshape(n, m)
+    except (KeyError, ValueError, TypeError) as err:
+        raise UrblcError(f"{label}: not a trajectory ({err})") from None
+    if n == 0:
+        raise UrblcError(f"{label}: the trajectory has no rows")
+    if np.any(np.diff(time) <= 0):
+        raise UrblcError(f"{label}: times must increase from row to row")
+    for name, array in (("time", time), ("position", position), ("quaternion", quaternion)):
+        if not np.all(np.isfinite(array)):
+            raise UrblcError(f"{label}: {name} has values that are not finite numbers")
+    if thrust is not None and not np.all(np.isfinite(thrust)):
+        raise UrblcError(f"{label}: thrust has values that are not finite numbers")
+    norms = np.linalg.norm(quaternion, axis=1)
+    if np.any(np.abs(norms - 1.0) > 1e-3):
+        raise UrblcError(f"{label}: quaternions (qx, qy, qz, qw) must have unit length")
+
+    def exact(values: np.ndarray) -> list[float]:  # what the CSV holds: 9 significant digits
+        return [float(f"{v:.9g}") for v in np.asarray(values, dtype=float).ravel()]
+
+    return {
+        "source": label,
+        "time": exact(time),
+        "position": exact(position),
+        "quaternion": exact(quaternion),
+        "thrusters": list(vehicle.thruster_names),
+        "thrust": None if thrust is None else [exact(thrust[:, j]) for j in range(thrust.shape[1])],
+    }
