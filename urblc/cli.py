@@ -137,6 +137,17 @@ def _link_logging() -> None:
         log.propagate = False
 
 
+def _vehicle_and_timing(vehicle, step, output_period, tolerance):
+    """The vehicle a command flies, and its timing with the command line's overrides."""
+    from urblc.resolve import load_any_vehicle
+    from urblc.runtime.simulate import Timing
+
+    compiled = load_any_vehicle(vehicle)
+    return compiled, Timing.for_vehicle(
+        compiled, step=step, output_period=output_period, tolerance=tolerance
+    )
+
+
 def _check_duration(duration: float | None) -> None:
     if duration is not None and not (duration > 0 and math.isfinite(duration)):
         raise UrblcError(f"duration must be a positive number of seconds, got {duration}")
@@ -224,17 +235,13 @@ def run(
     roll/pitch/yaw; body-frame (FLU) linear and angular velocity; and per thruster its
     command, voltage, rotor speed, thrust and current. Units are in the header.
     """
-    from urblc.resolve import find_profile, load_any_vehicle
+    from urblc.resolve import find_profile
     from urblc.runtime.commands import ProfileSource
-    from urblc.runtime.simulate import Timing
 
     _check_duration(duration)
     if (profile is None) == (control is None):
         raise UrblcError("give exactly one of --profile or --control")
-    compiled = load_any_vehicle(vehicle)
-    timing = Timing.for_vehicle(
-        compiled, step=step, output_period=output_period, tolerance=tolerance
-    )
+    compiled, timing = _vehicle_and_timing(vehicle, step, output_period, tolerance)
     if profile is not None:
         prof = find_profile(compiled, profile)
         length = duration if duration is not None else prof.duration
@@ -316,15 +323,10 @@ def serve(
     one.
     """
     from urblc.link.server import TcpServerSource
-    from urblc.resolve import load_any_vehicle
     from urblc.runtime.commands import command_mapper
-    from urblc.runtime.simulate import Timing
 
     _check_duration(duration)
-    compiled = load_any_vehicle(vehicle)
-    timing = Timing.for_vehicle(
-        compiled, step=step, output_period=output_period, tolerance=tolerance
-    )
+    compiled, timing = _vehicle_and_timing(vehicle, step, output_period, tolerance)
     target = output if output is not None else Path("live.csv")
     _link_logging()
     server = TcpServerSource(
@@ -381,14 +383,9 @@ def replay(
     Bag time starts at the topic's first message; commands are held between messages and
     sampled once per control period, then flown like a profile. No ROS install needed.
     """
-    from urblc.resolve import load_any_vehicle
     from urblc.runtime.bag import BagSource
-    from urblc.runtime.simulate import Timing
 
-    compiled = load_any_vehicle(vehicle)
-    timing = Timing.for_vehicle(
-        compiled, step=step, output_period=output_period, tolerance=tolerance
-    )
+    compiled, timing = _vehicle_and_timing(vehicle, step, output_period, tolerance)
     source = BagSource(
         compiled,
         bag,
