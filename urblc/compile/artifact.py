@@ -21,7 +21,7 @@ from urblc.compile.vehicle import CompiledVehicle
 from urblc.errors import ArtifactError
 
 FORMAT = "urblc-artifact"
-VERSION = 1
+VERSION = 2  # 2: water current
 
 
 def save(vehicle: CompiledVehicle, path: Path) -> None:
@@ -54,6 +54,7 @@ def save(vehicle: CompiledVehicle, path: Path) -> None:
         "damping": vehicle.damping,
         "buoyancy": vehicle.buoyancy,
         "cg": vehicle.cg,
+        "current": vehicle.current,
         "thruster_axes": vehicle.thruster_axes,
         "thruster_positions": vehicle.thruster_positions,
         "initial_position": vehicle.initial_position,
@@ -79,6 +80,7 @@ def _check_arrays(arrays: dict[str, np.ndarray], header: dict) -> None:
         "damping": (6, 6),
         "buoyancy": (6, 3),
         "cg": (3,),
+        "current": (3,),
         "thruster_axes": (n, 3),
         "thruster_positions": (n, 3),
         "initial_position": (3,),
@@ -160,6 +162,7 @@ def load(path: Path) -> CompiledVehicle:
             model=model,
             fluid_density=scalars["fluid_density"],
             gravity=scalars["gravity"],
+            current=arrays["current"],
             links=links,
             unmodelled_links=header["unmodelled_links"],
             damping=arrays["damping"],

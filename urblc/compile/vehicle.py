@@ -30,6 +30,7 @@ class CompiledVehicle:
     model: Any  # pinocchio.Model: free-flyer root + one revolute joint per rotor
     fluid_density: float  # [kg/m³]
     gravity: float  # [m/s²]
+    current: np.ndarray  # [m/s] uniform water velocity, world frame
     links: list[LinkField]
     unmodelled_links: list[str]  # links with mass but no hydrodynamics entry
     damping: np.ndarray  # 6×6, field drag wrench at the root = −D ν
@@ -164,6 +165,7 @@ def compile_vehicle(loaded: LoadedVehicle) -> CompiledVehicle:
         model=model,
         fluid_density=spec.water.density,
         gravity=spec.water.gravity,
+        current=np.array(spec.water.current, dtype=float),
         links=links,
         unmodelled_links=unmodelled,
         damping=damping_matrix(links),

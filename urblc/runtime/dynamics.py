@@ -18,6 +18,20 @@ from urblc.runtime.forces import FieldModel, ForceModel
 from urblc.runtime.propeller import PropellerModel
 
 
+def world_to_body(quat: np.ndarray, vec: np.ndarray) -> np.ndarray:
+    """R(quat)ᵀ vec for unit quaternions (x, y, z, w), one or rows of them."""
+    x, y, z, w = np.moveaxis(np.asarray(quat, dtype=float), -1, 0)
+    a, b, c = vec
+    return np.stack(
+        [
+            (1 - 2 * (y * y + z * z)) * a + 2 * (x * y + w * z) * b + 2 * (x * z - w * y) * c,
+            2 * (x * y - w * z) * a + (1 - 2 * (x * x + z * z)) * b + 2 * (y * z + w * x) * c,
+            2 * (x * z + w * y) * a + 2 * (y * z - w * x) * b + (1 - 2 * (x * x + y * y)) * c,
+        ],
+        axis=-1,
+    )
+
+
 class System:
     """State layout, derivative and stiff-part solves for one compiled vehicle."""
 
@@ -57,6 +71,16 @@ class System:
         q[3:7] = quat.coeffs()
         return q, np.zeros(self.ny)
 
+    def flow_in_body(self, q: np.ndarray) -> np.ndarray:
+        """The water's velocity in the body frame, R(q)ᵀ v_current [m/s]."""
+        return world_to_body(q[3:7], self.vehicle.current)
+
+    def relative_twist(self, q: np.ndarray, nu: np.ndarray) -> np.ndarray:
+        """Body twist relative to the water (the current only moves the linear part)."""
+        rel = nu.copy()
+        rel[:3] -= self.flow_in_body(q)
+        return rel
+
     @staticmethod
     def up_in_body(q: np.ndarray) -> np.ndarray:
         """World +z expressed in the body frame (third row of R(q))."""
@@ -74,14 +98,15 @@ class System:
         cur = y[nv : nv + n]
         volt = y[nv + n :]
         up = self.up_in_body(q)
-        va = p.G @ nu
+        rel = self.relative_twist(q, nu)  # drag and propellers see the water's flow
+        va = p.G @ rel
         slip = p.kr * s - va
         thrust = p.km * np.abs(s) * slip
         load = -p.km_eta * va * slip - p.kloss * s
         tau = self.tau
         wrench = p.Bt @ np.concatenate((thrust, p.dir * load))
         for force in self.forces:
-            wrench = wrench + force.wrench(nu, up, t)
+            wrench = wrench + force.wrench(rel, up, t)
         tau[:6] = wrench
         tau[6:] = p.dir * (p.k * cur - p.d * s + load)
         out = np.empty(self.ny)
@@ -91,12 +116,12 @@ class System:
         return out
 
     # --- outputs --------------------------------------------------------------------------
-    def thruster_outputs(self, y: np.ndarray) -> dict[str, np.ndarray]:
+    def thruster_outputs(self, q: np.ndarray, y: np.ndarray) -> dict[str, np.ndarray]:
         """Rotor speed ω [rad/s], thrust [N], current [A], voltage [V] per thruster."""
         p = self.prop
         nv, n = self.nv, self.n
         s = p.dir * y[6:nv]
-        va = p.G @ y[:6]
+        va = p.G @ self.relative_twist(q, y[:6])
         return {
             "speed": y[6:nv].copy(),
             "thrust": p.thrust(s, va),

@@ -1,11 +1,12 @@
 """Replaceable force models acting on the vehicle body.
 
 A force model has a ``name`` and returns the wrench it applies at the root joint origin,
-in body axes (Pinocchio's free-flyer convention), from the body twist ν = [v; ω] and the
-world "up" direction e seen in the body frame. It also declares the part of that wrench
-that is linear in ν (``damping``, wrench = −D ν + ...) so that the integrator can treat
-stiff damping implicitly. The paper's field model (buoyancy, linear and rotational drag)
-is the first; added mass, currents and a free surface are others.
+in body axes (Pinocchio's free-flyer convention), from the body twist relative to the
+water, ν = [v − Rᵀv_current; ω], and the world "up" direction e seen in the body frame.
+It also declares the part of that wrench that is linear in ν (``damping``: wrench =
+−D ν + ...) so that the integrator can treat stiff damping implicitly. The paper's field
+model (buoyancy, linear and rotational drag) is the first; added mass and a free
+surface would be others.
 """
 
 from __future__ import annotations

@@ -68,7 +68,7 @@ class Stepper:
         i = np.arange(nv, nv + n)  # currents
         V = np.arange(nv + n, ny)  # lagged voltages
         rows = np.arange(n)
-        # lin = L @ z, z = [y, e, u·V_s]; rows of lin:
+        # lin = L @ z, z = [y, e, Rᵀv_current, u·V_s]; rows of lin:
         #   [tau (nv) | dy/dt of currents and voltages (2n) | k_m ω (n) | k_m/η v_a (n)
         #    | slip (n) | slip (n) | v_a (n)]
         self.r_rates = slice(nv, nv + 2 * n)
@@ -77,9 +77,10 @@ class Stepper:
         self.r_slip2 = slice(nv + 4 * n, nv + 6 * n)
         self.r_slip = slice(nv + 4 * n, nv + 5 * n)
         self.r_va = slice(nv + 6 * n, nv + 7 * n)
-        L = np.zeros((nv + 7 * n, ny + 3 + n))
+        L = np.zeros((nv + 7 * n, ny + 6 + n))
         e = slice(ny, ny + 3)
-        target = np.arange(ny + 3, ny + 3 + n)
+        flow = slice(ny + 3, ny + 6)  # the water's velocity in the body frame
+        target = np.arange(ny + 6, ny + 6 + n)
         L[:6, :6] = -D
         L[:6, e] = K
         L[:6, w] = -p.Bt[:, n:] * p.kloss  # −k_loss s, as a couple on the root
@@ -96,14 +97,19 @@ class Stepper:
             L[nv + block * n + rows, w] = p.kr * p.dir
             L[nv + block * n : nv + (block + 1) * n, :6] = -p.G
         L[nv + 6 * n :, :6] = p.G
+        # drag and propellers see ν − [flow; 0]: each ν column's linear part, negated
+        for part in (slice(0, 6), slice(nv + 3 * n, nv + 7 * n)):
+            L[part, flow] = -L[part, :3]
         self.L = L
+        self.current = np.asarray(system.vehicle.current, dtype=float)
+        self.has_current = bool(np.any(self.current != 0.0))
         # tau += N @ [thrust; k_m/η v_a slip]
         N = np.zeros((nv, 2 * n))
         N[:6, :n] = p.Bt[:, :n]
         N[:6, n:] = -p.Bt[:, n:] * p.dir
         N[6 + rows, n + rows] = -p.dir
         self.N = N
-        self.z = np.zeros(ny + 3 + n)
+        self.z = np.zeros(ny + 6 + n)
         self.ny = ny
         self.tn = np.zeros(2 * n)
         self.G = p.G
@@ -156,7 +162,9 @@ class Stepper:
             2.0 * (yy * zz + w * x),
             1.0 - 2.0 * (x * x + yy * yy),
         )
-        z[ny + 3 :] = target
+        if self.has_current:
+            z[ny + 3 : ny + 6] = self.system.flow_in_body(q)
+        z[ny + 6 :] = target
         lin = self.L @ z
         tn = self.tn  # [thrust = k_m |ω| slip ; k_m/η v_a slip]
         np.abs(lin[self.r_kmw], out=tn[: self.n])

@@ -9,6 +9,7 @@ import numpy as np
 
 from urblc.atomic import atomic_write
 from urblc.compile.vehicle import CompiledVehicle
+from urblc.runtime.dynamics import world_to_body
 from urblc.runtime.propeller import PropellerModel
 from urblc.runtime.simulate import Trajectory
 
@@ -29,7 +30,9 @@ def columns(vehicle: CompiledVehicle, traj: Trajectory) -> tuple[list[str], np.n
     nv = 6 + n
     nu = traj.y[:, :6]
     omega = traj.y[:, 6:nv]
-    va = nu @ prop.G.T
+    relative = nu.copy()  # the propellers see the flow relative to the water
+    relative[:, :3] -= world_to_body(traj.q[:, 3:7], vehicle.current)
+    va = relative @ prop.G.T
     thrust = prop.thrust(prop.dir * omega, va)
     current = traj.y[:, nv : nv + n]
     voltage = traj.y[:, nv + n :]

@@ -208,7 +208,7 @@ def simulate(
                 f"the simulation diverged before t = {end * period:.3f} s; try a smaller step"
             )
         if observe is not None:
-            observe(end * period, q, y, system.thruster_outputs(y)["thrust"])
+            observe(end * period, q, y, system.thruster_outputs(q, y)["thrust"])
         if realtime is not None:
             lag = wall_start + end * period / realtime - time.monotonic()
             if lag > 0:

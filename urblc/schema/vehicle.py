@@ -43,6 +43,11 @@ class Water(Frozen):
 
     density: Positive = Field(1000.0, description="fluid density [kg/m³]")
     gravity: Positive = Field(9.81, description="gravitational acceleration, along world −z [m/s²]")
+    current: Vec3 = Field(
+        (0.0, 0.0, 0.0),
+        description="uniform water velocity in the world (ENU) [m/s]; drag and propellers "
+        "see the vehicle's velocity relative to it",
+    )
 
 
 class LinkHydro(Frozen):
