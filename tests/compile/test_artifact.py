@@ -132,13 +132,13 @@ def test_round_trip_thruster_params(bluerov2: CompiledVehicle, loaded: CompiledV
 
 def test_round_trip_link_fields(bluerov2: CompiledVehicle, loaded: CompiledVehicle) -> None:
     for a, b in zip(loaded.links, bluerov2.links, strict=True):
-        assert (a.name, a.mass, a.volume, a.drag, a.rotational_drag) == (
+        assert (a.name, a.mass, a.volume, a.rotational_drag) == (
             b.name,
             b.mass,
             b.volume,
-            b.drag,
             b.rotational_drag,
         )
+        np.testing.assert_array_equal(a.drag, b.drag)
         np.testing.assert_array_equal(a.com, b.com)
         np.testing.assert_array_equal(a.cob, b.cob)
 
@@ -264,7 +264,7 @@ def test_object_array_is_refused_not_unpickled(
         pytest.param({"damping": None}, "'damping'", id="missing-array"),
         pytest.param({"model": np.array("garbage")}, ".*", id="garbage-model"),
         pytest.param({"header": np.array("{not json")}, ".*", id="header-not-json"),
-        pytest.param({"link_table": np.zeros((3, 10))}, ".*", id="link-table-wrong-length"),
+        pytest.param({"link_table": np.zeros((3, 18))}, ".*", id="link-table-wrong-length"),
         pytest.param({"cg": np.array("abc")}, ".*", id="cg-not-numbers"),
     ],
 )

@@ -52,13 +52,39 @@ def test_aggregate_equals_links_moved_one_by_one_with_pinocchio_spatial_algebra(
         for link in bluerov2.links:
             at_com = pin.SE3(np.eye(3), link.com)
             velocity = at_com.actInv(twist).linear  # velocity of the centre of mass
-            drag = pin.Force(-link.drag * velocity, -link.rotational_drag * nu[3:])
+            drag = pin.Force(-link.drag @ velocity, -link.rotational_drag * nu[3:])
             total += at_com.act(drag)
             lift = bluerov2.fluid_density * link.volume * bluerov2.gravity * up
             total += pin.SE3(np.eye(3), link.cob).act(pin.Force(lift, np.zeros(3)))
         expected = np.r_[total.linear, total.angular]
         got = bluerov2.buoyancy @ up - bluerov2.damping @ nu
         np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12)
+
+
+def test_direction_dependent_drag_areas_rotate_with_the_link(tmp_path):
+    """Paper 5.2.1: areas [A_x, A_y, A_z] of a link yawed 90° act on the root's y, x, z."""
+    from builders import box_inertia, link_xml, write_vehicle
+
+    from urblc.compile.vehicle import compile_path
+
+    urdf = (
+        '<robot name="r"><link name="base_link"/>'
+        + link_xml("plate", 1.0, box_inertia(1.0, 0.5, 0.1, 0.3))
+        + '<joint name="plate_joint" type="fixed"><parent link="base_link"/>'
+        '<child link="plate"/><origin xyz="0 0 0" rpy="0 0 1.5707963267948966"/></joint>'
+        + "</robot>"
+    )
+    overlay = {"links": {"plate": {"density": 1000.0, "drag_coefficient": 10.0,
+                                   "drag_area": [0.01, 0.2, 0.05]}}}  # fmt: skip
+    vehicle = compile_path(write_vehicle(tmp_path, urdf, overlay, "plate"))
+    # the link's x is the root's y: moving along the root's x meets the link's A_y
+    np.testing.assert_allclose(np.diag(vehicle.damping)[:3], [2.0, 0.1, 0.5], atol=1e-12)
+    D = vehicle.damping
+    np.testing.assert_allclose(D, D.T, atol=1e-15)
+    assert np.linalg.eigvalsh(D).min() >= -1e-12
+    with pytest.raises(Exception, match="expected 3 numbers"):
+        overlay["links"]["plate"]["drag_area"] = [0.1, 0.2]
+        compile_path(write_vehicle(tmp_path, urdf, overlay, "plate"))
 
 
 def test_links_keep_their_urdf_poses_after_pinocchio_merges_them(bluerov2):

@@ -21,7 +21,7 @@ from urblc.compile.vehicle import CompiledVehicle
 from urblc.errors import ArtifactError
 
 FORMAT = "urblc-artifact"
-VERSION = 2  # 2: water current
+VERSION = 2  # 2: water current, drag tensors
 
 
 def save(vehicle: CompiledVehicle, path: Path) -> None:
@@ -61,10 +61,17 @@ def save(vehicle: CompiledVehicle, path: Path) -> None:
         "initial_rpy": vehicle.initial_rpy,
         "link_table": np.array(
             [
-                [link.mass, link.volume, *link.com, *link.cob, link.drag, link.rotational_drag]
+                [
+                    link.mass,
+                    link.volume,
+                    *link.com,
+                    *link.cob,
+                    *link.drag.ravel(),
+                    link.rotational_drag,
+                ]
                 for link in vehicle.links
             ]
-        ).reshape(len(vehicle.links), 10),
+        ).reshape(len(vehicle.links), 18),
     }
     for name in ThrusterParams.FIELDS:
         arrays[f"thruster_{name}"] = getattr(vehicle.thrusters, name)
@@ -85,7 +92,7 @@ def _check_arrays(arrays: dict[str, np.ndarray], header: dict) -> None:
         "thruster_positions": (n, 3),
         "initial_position": (3,),
         "initial_rpy": (3,),
-        "link_table": (links, 10),
+        "link_table": (links, 18),
         **{f"thruster_{name}": (n,) for name in ThrusterParams.FIELDS},
     }
     for name, shape in shapes.items():
@@ -148,7 +155,7 @@ def load(path: Path) -> CompiledVehicle:
         scalars = header["scalars"]
         table = arrays["link_table"]
         links = [
-            LinkField(name, row[0], row[1], row[2:5], row[5:8], row[8], row[9])
+            LinkField(name, row[0], row[1], row[2:5], row[5:8], row[8:17].reshape(3, 3), row[17])
             for name, row in zip(header["link_names"], table, strict=True)
         ]
         thrusters = ThrusterParams(

@@ -4,7 +4,8 @@ Per link i (mass m_i, volume V_i, centre of mass c_i, centre of buoyancy b_i, al
 root frame after Pinocchio merged the fixed joints):
 
 * buoyancy  f = ρ V_i g e, e the world "up" seen in the body frame, acting at b_i;
-* linear drag  f = −ν_i A_i (v + ω × c_i), acting at c_i;
+* linear drag  f = −ν_i A_i (v + ω × c_i), acting at c_i (A_i a number, or the
+  tensor R diag(A_x, A_y, A_z) Rᵀ of the link's per-axis areas, paper 5.2.1);
 * rotational drag  τ = −k_i ω.
 
 Moved to the root origin (τ += r × f, exactly as Appendix B does) these are linear in the
@@ -33,7 +34,7 @@ class LinkField:
     volume: float  # [m³]
     com: np.ndarray  # [m] centre of mass, root frame
     cob: np.ndarray  # [m] centre of buoyancy, root frame
-    drag: float  # ν A [N·s/m]
+    drag: np.ndarray  # 3×3 ν A in the root frame [N·s/m]: f = −drag · v (A per axis)
     rotational_drag: float  # k [N·m·s/rad]
 
 
@@ -42,10 +43,11 @@ def damping_matrix(links: list[LinkField]) -> np.ndarray:
     D = np.zeros((6, 6))
     for link in links:
         S = skew(link.com)
-        D[:3, :3] += link.drag * np.eye(3)
-        D[:3, 3:] += -link.drag * S
-        D[3:, :3] += link.drag * S
-        D[3:, 3:] += link.drag * (S.T @ S) + link.rotational_drag * np.eye(3)
+        A = link.drag  # f = −A (v − S ω), τ = S f − k ω
+        D[:3, :3] += A
+        D[:3, 3:] += -A @ S
+        D[3:, :3] += S @ A
+        D[3:, 3:] += S.T @ A @ S + link.rotational_drag * np.eye(3)
     return D
 
 

@@ -95,6 +95,13 @@ def _thruster_params(thrusters: list[Thruster]) -> ThrusterParams:
     )
 
 
+def _area_tensor(area, rotation: np.ndarray) -> np.ndarray:
+    """A drag area as a root-frame tensor: a number acts alike in every direction."""
+    if isinstance(area, tuple):
+        return rotation @ np.diag(area) @ rotation.T
+    return float(area) * np.eye(3)
+
+
 def compile_vehicle(loaded: LoadedVehicle) -> CompiledVehicle:
     """Validate the overlay against the URDF and build the model and its force terms."""
     import pinocchio as pin
@@ -128,7 +135,7 @@ def compile_vehicle(loaded: LoadedVehicle) -> CompiledVehicle:
                 volume=float(volume),
                 com=np.array(com),
                 cob=np.array(cob),
-                drag=hydro.drag_coefficient * hydro.drag_area,
+                drag=hydro.drag_coefficient * _area_tensor(hydro.drag_area, X.rotation),
                 rotational_drag=hydro.rotational_drag,
             )
         )

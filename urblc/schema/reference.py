@@ -79,12 +79,17 @@ def _default(field: Any) -> str:
     return f"`{value}`" if isinstance(value, str) else f"{value:g}"
 
 
+# fields whose annotation reads badly when printed
+TYPE_NAMES = {("LinkHydro", "drag_area"): "number or [A_x, A_y, A_z]"}
+
+
 def table(model: type[BaseModel]) -> str:
     """A markdown table of ``model``'s fields."""
     rows = ["| key | type | default | meaning [unit] |", "|---|---|---|---|"]
     for name, field in model.model_fields.items():
         desc = (field.description or "").replace("|", "\\|")
-        rows.append(f"| `{name}` | {_type_name(field.annotation)} | {_default(field)} | {desc} |")
+        kind = TYPE_NAMES.get((model.__name__, name)) or _type_name(field.annotation)
+        rows.append(f"| `{name}` | {kind} | {_default(field)} | {desc} |")
     return "\n".join(rows)
 
 

@@ -29,6 +29,13 @@ def _three_numbers(value: Any) -> Any:
     return value
 
 
+def _area(value: Any) -> Any:
+    """One area, or three (per axis): a list must be exactly three numbers."""
+    if isinstance(value, list | tuple):
+        return _three_numbers(value)
+    return value
+
+
 def _plus_minus_one(value: Any) -> Any:
     if isinstance(value, bool) or value not in (1, -1):
         raise ValueError("Input should be 1 or -1")
@@ -61,7 +68,13 @@ class LinkHydro(Frozen):
         None,
         description="centre of buoyancy in the link frame [m]; default: the link's centre of mass",
     )
-    drag_area: NonNegative = Field(0.0, description="cross-sectional area A of eq. 2 [m²]")
+    drag_area: Annotated[
+        NonNegative | tuple[NonNegative, NonNegative, NonNegative], BeforeValidator(_area)
+    ] = Field(
+        0.0,
+        description="cross-sectional area A of eq. 2 [m²]: one number (any direction), or "
+        "[A_x, A_y, A_z], the areas facing motion along the link's x, y and z (paper 5.2.1)",
+    )
     drag_coefficient: NonNegative = Field(
         0.0, description="linear drag coefficient ν of eq. 2 [N·s/m³]: force = −ν A v"
     )
