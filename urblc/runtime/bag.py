@@ -33,6 +33,7 @@ import numpy as np
 
 from urblc.compile.vehicle import CompiledVehicle
 from urblc.errors import BagError
+from urblc.runtime.commands import SampledSource, commands_for_demands
 from urblc.runtime.joystick import JoystickMap
 
 JOY = "sensor_msgs/msg/Joy"
@@ -219,7 +220,7 @@ def _check_seconds(path: Path, name: str, value: float, positive: bool = False) 
     return float(value)
 
 
-class BagSource:
+class BagSource(SampledSource):
     """A recorded topic as commands, precomputed on the control-period grid of a run.
 
     ``duration`` [s] is the run length to pass to ``simulate``; ``topic`` and ``msgtype``
@@ -295,8 +296,7 @@ class BagSource:
         sample_ns = ns[0] + np.round(at * 1e9).astype(np.int64)
         index = np.searchsorted(ns, sample_ns, side="right") - 1
         self.commands = self.message_commands[np.maximum(index, 0)]
-        changed = np.any(np.diff(self.commands, axis=0) != 0.0, axis=1)
-        self._changes = np.flatnonzero(changed) + 1  # periods whose command differs
+        self._index_changes()
 
     @property
     def messages(self) -> int:
@@ -356,17 +356,4 @@ class BagSource:
         else:
             demand = mapping.demands_from_rc(payloads)
         self.demands = demand
-        alloc = vehicle.allocation
-        unique, inverse = np.unique(demand, axis=0, return_inverse=True)
-        mapped = np.array([alloc.demand_to_command(d) for d in unique]).reshape(len(unique), n)
-        return np.clip(mapped[inverse.ravel()], -1.0, 1.0)
-
-    def command(self, t: float) -> np.ndarray:
-        """Commands held over the control period that contains t."""
-        i = min(round(t / self.period), len(self.commands) - 1)
-        return self.commands[i]
-
-    def held_until(self, k: int, period: float) -> int:
-        """First control period after k whose command differs (lets the integrator stride)."""
-        i = int(np.searchsorted(self._changes, k, side="right"))
-        return int(self._changes[i]) if i < len(self._changes) else len(self.commands)
+        return np.clip(commands_for_demands(vehicle, demand), -1.0, 1.0)

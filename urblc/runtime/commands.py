@@ -33,7 +33,39 @@ class CommandSource(Protocol):
         ...
 
 
-class ProfileSource:
+def commands_for_demands(vehicle: CompiledVehicle, demands: np.ndarray) -> np.ndarray:
+    """Per-thruster commands (m, n) for rows of 6-DOF demands, each distinct row once."""
+    unique, inverse = np.unique(demands, axis=0, return_inverse=True)
+    mapped = [vehicle.allocation.demand_to_command(d) for d in unique]
+    n = len(vehicle.thruster_names)
+    return np.array(mapped).reshape(len(unique), n)[inverse.ravel()]
+
+
+class SampledSource:
+    """Commands known in advance, one row per control period (``commands[k]`` at k·period).
+
+    Subclasses fill ``period`` and ``commands`` and call ``_index_changes``.
+    """
+
+    period: float
+    commands: np.ndarray
+
+    def _index_changes(self) -> None:
+        changed = np.any(np.diff(self.commands, axis=0) != 0.0, axis=1)
+        self._changes = np.flatnonzero(changed) + 1  # periods whose command differs
+
+    def command(self, t: float) -> np.ndarray:
+        """Commands held over the control period that contains t."""
+        i = min(round(t / self.period), len(self.commands) - 1)
+        return self.commands[i]
+
+    def held_until(self, k: int, period: float) -> int:
+        """First control period after k whose command differs (lets the integrator stride)."""
+        i = int(np.searchsorted(self._changes, k, side="right"))
+        return int(self._changes[i]) if i < len(self._changes) else len(self.commands)
+
+
+class ProfileSource(SampledSource):
     """A command profile, precomputed on the control-period grid of a run."""
 
     def __init__(
@@ -48,24 +80,9 @@ class ProfileSource:
         steps = round(duration / control_period) + 1
         times = np.arange(steps) * control_period
         demand, direct = profile.sample(times, vehicle.thruster_names)
-        alloc = vehicle.allocation
-        commands = direct.copy()
-        unique, inverse = np.unique(demand, axis=0, return_inverse=True)
-        mapped = np.array([alloc.demand_to_command(d) for d in unique]).reshape(len(unique), -1)
-        commands += mapped[inverse.ravel()]
+        commands = direct + commands_for_demands(vehicle, demand)
         self.commands = np.clip(commands, -1.0, 1.0)
-        changed = np.any(np.diff(self.commands, axis=0) != 0.0, axis=1)
-        self._changes = np.flatnonzero(changed) + 1  # periods whose command differs
-
-    def command(self, t: float) -> np.ndarray:
-        """Commands held over the control period that contains t."""
-        i = min(round(t / self.period), len(self.commands) - 1)
-        return self.commands[i]
-
-    def held_until(self, k: int, period: float) -> int:
-        """First control period after k whose command differs (lets the integrator stride)."""
-        i = int(np.searchsorted(self._changes, k, side="right"))
-        return int(self._changes[i]) if i < len(self._changes) else len(self.commands)
+        self._index_changes()
 
 
 class ConstantSource:
