@@ -21,7 +21,7 @@ from urblc.compile.vehicle import CompiledVehicle
 from urblc.errors import ArtifactError
 
 FORMAT = "urblc-artifact"
-VERSION = 2  # 2: water current, drag tensors
+VERSION = 2  # 2: water current and surface, drag tensors
 
 
 def save(vehicle: CompiledVehicle, path: Path) -> None:
@@ -36,6 +36,7 @@ def save(vehicle: CompiledVehicle, path: Path) -> None:
         "unmodelled_links": vehicle.unmodelled_links,
         "source": vehicle.source,
         "profiles_dir": vehicle.profiles_dir,
+        "surface": vehicle.surface,
         "joystick": vehicle.joystick,
         "scalars": {
             "fluid_density": vehicle.fluid_density,
@@ -104,6 +105,9 @@ def _check_arrays(arrays: dict[str, np.ndarray], header: dict) -> None:
     for key, value in header["scalars"].items():
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise ValueError(f"header scalar {key} is {value!r}, expected a number")
+    surface = header["surface"]
+    if surface is not None and (isinstance(surface, bool) or not isinstance(surface, int | float)):
+        raise ValueError(f"header surface is {surface!r}, expected a number or null")
     for key in ("name", "description", "source", "profiles_dir"):
         if not isinstance(header[key], str):
             raise ValueError(f"header {key} is {header[key]!r}, expected text")
@@ -170,6 +174,7 @@ def load(path: Path) -> CompiledVehicle:
             fluid_density=scalars["fluid_density"],
             gravity=scalars["gravity"],
             current=arrays["current"],
+            surface=header["surface"],
             links=links,
             unmodelled_links=header["unmodelled_links"],
             damping=arrays["damping"],

@@ -31,6 +31,7 @@ class CompiledVehicle:
     fluid_density: float  # [kg/m³]
     gravity: float  # [m/s²]
     current: np.ndarray  # [m/s] uniform water velocity, world frame
+    surface: float | None  # [m] height of the free surface (None: deep water)
     links: list[LinkField]
     unmodelled_links: list[str]  # links with mass but no hydrodynamics entry
     damping: np.ndarray  # 6×6, field drag wrench at the root = −D ν
@@ -173,6 +174,7 @@ def compile_vehicle(loaded: LoadedVehicle) -> CompiledVehicle:
         fluid_density=spec.water.density,
         gravity=spec.water.gravity,
         current=np.array(spec.water.current, dtype=float),
+        surface=spec.water.surface,
         links=links,
         unmodelled_links=unmodelled,
         damping=damping_matrix(links),

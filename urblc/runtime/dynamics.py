@@ -42,8 +42,15 @@ class System:
         self.vehicle = vehicle
         self.model = vehicle.model
         self.data = self.model.createData()
+        self.surface = None
+        buoyancy = vehicle.buoyancy
+        if vehicle.surface is not None:  # buoyancy per link, by its submerged fraction
+            from urblc.runtime.surface import FreeSurface
+
+            self.surface = FreeSurface(vehicle, vehicle.surface)
+            buoyancy = np.zeros_like(buoyancy)
         self.forces: list[ForceModel] = (
-            forces if forces is not None else [FieldModel(vehicle.damping, vehicle.buoyancy)]
+            forces if forces is not None else [FieldModel(vehicle.damping, buoyancy)]
         )
         self.prop = PropellerModel(
             vehicle.thrusters, vehicle.thruster_axes, vehicle.thruster_positions
@@ -107,6 +114,8 @@ class System:
         wrench = p.Bt @ np.concatenate((thrust, p.dir * load))
         for force in self.forces:
             wrench = wrench + force.wrench(rel, up, t)
+        if self.surface is not None:
+            wrench = wrench + self.surface.wrench(q[2], up)
         tau[:6] = wrench
         tau[6:] = p.dir * (p.k * cur - p.d * s + load)
         out = np.empty(self.ny)

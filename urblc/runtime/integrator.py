@@ -171,7 +171,10 @@ class Stepper:
         tn[self.n :] = lin[self.r_kva]
         tn *= lin[self.r_slip2]
         sysm = self.system
-        acc = sysm.pin.aba(sysm.model, sysm.data, q, y[:nv], lin[:nv] + self.N @ tn)
+        tau = lin[:nv] + self.N @ tn
+        if sysm.surface is not None:
+            tau[:6] += sysm.surface.wrench(float(q[2]), z[ny : ny + 3])
+        acc = sysm.pin.aba(sysm.model, sysm.data, q, y[:nv], tau)
         return np.concatenate((acc, lin[self.r_rates])), lin[self.r_va], lin[self.r_slip]
 
     def step(

@@ -50,6 +50,11 @@ class Water(Frozen):
 
     density: Positive = Field(1000.0, description="fluid density [kg/m³]")
     gravity: Positive = Field(9.81, description="gravitational acceleration, along world −z [m/s²]")
+    surface: Number | None = Field(
+        None,
+        description="height z of the free surface in the world [m]; buoyancy scales with "
+        "each link's submerged fraction; null: deep water, always fully submerged",
+    )
     current: Vec3 = Field(
         (0.0, 0.0, 0.0),
         description="uniform water velocity in the world (ENU) [m/s]; drag and propellers "
