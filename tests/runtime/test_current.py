@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import pytest
 from builders import box_inertia, single_body
 
 from urblc.runtime.commands import ConstantSource
@@ -72,3 +73,36 @@ def test_current_changes_thrust_as_the_water_speed_past_the_propeller(bluerov2):
     # F = k_m |s| (k_r s − v_a): the loss is k_m |s| v_a
     km = bluerov2.thrusters.k_m[0]
     np.testing.assert_allclose(f_still[:4] - f_against[:4], km * 200.0 * va, rtol=1e-12)
+
+
+def test_a_current_time_series_is_sampled_per_control_period(tmp_path):
+    """Still water for 1 s, then a current: the drift starts at t = 1 s (exact, ZOH)."""
+    m, side, nu, area = 1.0, 0.1, 100.0, 0.01
+    series = [[0.0, 0.0, 0.0, 0.0], [0.999, 0.0, 0.0, 0.0], [1.0, *CURRENT]]
+    body = single_body(
+        tmp_path,
+        m,
+        box_inertia(m, side, side, side),
+        {"density": 1000.0, "drag_area": area, "drag_coefficient": nu},
+        water={"density": 1000.0, "gravity": 9.81, "current": series},
+    )
+    np.testing.assert_allclose(body.current_at(0.5), 0.0)
+    np.testing.assert_allclose(body.current_at(7.0), CURRENT)
+    tau = m / (nu * area)
+    traj = simulate(body, ConstantSource(np.zeros(0)), 4.0, Timing(0.001, 0.01, 0.1))
+    t = np.clip(traj.time - 1.0, 0.0, None)[:, None]
+    expected = np.array(CURRENT) * (t - tau * (1 - np.exp(-t / tau)))
+    np.testing.assert_allclose(traj.q[:, :3], expected, rtol=1e-5, atol=1e-8)
+
+
+def test_a_current_series_must_run_forward_in_time(tmp_path):
+    from urblc.errors import SpecError
+
+    with pytest.raises(SpecError, match="the times of a current time series must increase"):
+        single_body(
+            tmp_path,
+            1.0,
+            (1e-3, 1e-3, 1e-3),
+            {"density": 1000.0},
+            water={"current": [[1.0, 0, 0, 0], [0.5, 1, 0, 0]]},
+        )

@@ -88,7 +88,7 @@ def _check_arrays(arrays: dict[str, np.ndarray], header: dict) -> None:
         "damping": (6, 6),
         "buoyancy": (6, 3),
         "cg": (3,),
-        "current": (3,),
+        "current": arrays["current"].shape if arrays["current"].ndim == 2 else (3,),
         "thruster_axes": (n, 3),
         "thruster_positions": (n, 3),
         "initial_position": (3,),
@@ -96,6 +96,9 @@ def _check_arrays(arrays: dict[str, np.ndarray], header: dict) -> None:
         "link_table": (links, 18),
         **{f"thruster_{name}": (n,) for name in ThrusterParams.FIELDS},
     }
+    current = arrays["current"]
+    if not (current.shape == (3,) or (current.ndim == 2 and current.shape[1] == 4)):
+        raise ValueError(f"current has shape {current.shape}, expected (3,) or (m, 4)")
     for name, shape in shapes.items():
         array = arrays[name]
         if array.shape != shape or array.dtype.kind not in "fi":

@@ -30,7 +30,7 @@ class CompiledVehicle:
     model: Any  # pinocchio.Model: free-flyer root + one revolute joint per rotor
     fluid_density: float  # [kg/m³]
     gravity: float  # [m/s²]
-    current: np.ndarray  # [m/s] uniform water velocity, world frame
+    current: np.ndarray  # [m/s] water velocity, world frame: (3,), or rows [t, vx, vy, vz]
     surface: float | None  # [m] height of the free surface (None: deep water)
     links: list[LinkField]
     unmodelled_links: list[str]  # links with mass but no hydrodynamics entry
@@ -59,6 +59,13 @@ class CompiledVehicle:
     def __post_init__(self) -> None:
         alloc = allocation(self.thrusters, self.thruster_axes, self.thruster_positions, self.cg)
         object.__setattr__(self, "allocation", alloc)
+
+    def current_at(self, t: float) -> np.ndarray:
+        """Water velocity in the world at time t [m/s]."""
+        if self.current.ndim == 1:
+            return self.current
+        times = self.current[:, 0]
+        return np.array([np.interp(t, times, self.current[:, i]) for i in (1, 2, 3)])
 
     @property
     def volume(self) -> float:
@@ -173,7 +180,9 @@ def compile_vehicle(loaded: LoadedVehicle) -> CompiledVehicle:
         model=model,
         fluid_density=spec.water.density,
         gravity=spec.water.gravity,
-        current=np.array(spec.water.current, dtype=float),
+        current=np.array(spec.water.current, dtype=float).reshape(-1)
+        if isinstance(spec.water.current, tuple)
+        else np.array(spec.water.current, dtype=float).reshape(-1, 4),
         surface=spec.water.surface,
         links=links,
         unmodelled_links=unmodelled,

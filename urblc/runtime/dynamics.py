@@ -42,6 +42,8 @@ class System:
         self.vehicle = vehicle
         self.model = vehicle.model
         self.data = self.model.createData()
+        self.flow = vehicle.current_at(0.0)  # [m/s] the water's velocity, world frame
+        self.varying_current = vehicle.current.ndim == 2
         self.surface = None
         buoyancy = vehicle.buoyancy
         if vehicle.surface is not None:  # buoyancy per link, by its submerged fraction
@@ -79,8 +81,12 @@ class System:
         return q, np.zeros(self.ny)
 
     def flow_in_body(self, q: np.ndarray) -> np.ndarray:
-        """The water's velocity in the body frame, R(q)ᵀ v_current [m/s]."""
-        return world_to_body(q[3:7], self.vehicle.current)
+        """The water's velocity in the body frame, R(q)ᵀ v_current [m/s] (see ``set_time``)."""
+        return world_to_body(q[3:7], self.flow)
+
+    def set_time(self, t: float) -> None:
+        """Sample time-dependent inputs (the current) for the interval starting at t [s]."""
+        self.flow = self.vehicle.current_at(t)
 
     def relative_twist(self, q: np.ndarray, nu: np.ndarray) -> np.ndarray:
         """Body twist relative to the water (the current only moves the linear part)."""

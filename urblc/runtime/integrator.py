@@ -101,8 +101,7 @@ class Stepper:
         for part in (slice(0, 6), slice(nv + 3 * n, nv + 7 * n)):
             L[part, flow] = -L[part, :3]
         self.L = L
-        self.current = np.asarray(system.vehicle.current, dtype=float)
-        self.has_current = bool(np.any(self.current != 0.0))
+        self.has_current = system.varying_current or bool(np.any(system.flow != 0.0))
         # tau += N @ [thrust; k_m/η v_a slip]
         N = np.zeros((nv, 2 * n))
         N[:6, :n] = p.Bt[:, :n]

@@ -75,7 +75,10 @@ def reference_run(
     qs, ys = [q0.copy()], [y0.copy()]
     k = 0
     while k < steps:
-        end = min(steps, held_until(k, control_period)) if held_until else k + 1
+        system.set_time(k * control_period)
+        end = k + 1
+        if held_until is not None and not system.varying_current:
+            end = min(steps, held_until(k, control_period))
         # at most ~1 s per call: SciPy's finite-difference Jacobian degrades on long spans
         end = max(min(end, k + max(1, round(1.0 / control_period))), k + 1)
         t0, t1 = k * control_period, end * control_period

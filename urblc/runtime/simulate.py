@@ -199,8 +199,10 @@ def simulate(
     while k < periods:
         u = upcoming if upcoming is not None else source.command(k * period)
         upcoming = None
-        end = min(periods, held(k, period)) if held is not None else k + 1
-        end = max(end, k + 1)
+        system.set_time(k * period)  # a current time series is sampled like the commands
+        end = k + 1
+        if held is not None and not system.varying_current:
+            end = max(min(periods, held(k, period)), k + 1)
         due = [times[r] for r in range(row, rows) if row_periods[r] <= end]
         q, y = integrator.advance(q, y, u, k * period, end * period, due, emit)
         if not np.all(np.isfinite(y)):

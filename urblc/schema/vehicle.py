@@ -7,6 +7,7 @@ documented for users in ``docs/vehicle-format.md``.
 from __future__ import annotations
 
 import copy
+import itertools
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -55,11 +56,24 @@ class Water(Frozen):
         description="height z of the free surface in the world [m]; buoyancy scales with "
         "each link's submerged fraction; null: deep water, always fully submerged",
     )
-    current: Vec3 = Field(
+    current: Vec3 | list[tuple[Number, Number, Number, Number]] = Field(
         (0.0, 0.0, 0.0),
-        description="uniform water velocity in the world (ENU) [m/s]; drag and propellers "
-        "see the vehicle's velocity relative to it",
+        description="uniform water velocity in the world (ENU) [m/s]: [vx, vy, vz], or a "
+        "time series of rows [t, vx, vy, vz] ([s], [m/s]; linear between rows, held before "
+        "the first and after the last, sampled once per control period); drag and "
+        "propellers see the vehicle's velocity relative to it",
     )
+
+    @field_validator("current")
+    @classmethod
+    def _times_increase(cls, current: Any) -> Any:
+        if isinstance(current, list):
+            if not current:
+                raise ValueError("a current time series needs at least one [t, vx, vy, vz] row")
+            times = [row[0] for row in current]
+            if any(b <= a for a, b in itertools.pairwise(times)):
+                raise ValueError("the times of a current time series must increase")
+        return current
 
 
 class LinkHydro(Frozen):
