@@ -80,7 +80,10 @@ def _default(field: Any) -> str:
 
 
 # fields whose annotation reads badly when printed
-TYPE_NAMES = {("LinkHydro", "drag_area"): "number or [A_x, A_y, A_z]"}
+TYPE_NAMES = {
+    ("LinkHydro", "drag_area"): "number or [A_x, A_y, A_z]",
+    ("Water", "current"): "[vx, vy, vz] or rows [t, vx, vy, vz]",
+}
 
 
 def table(model: type[BaseModel]) -> str:
