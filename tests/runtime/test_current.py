@@ -10,7 +10,6 @@ from builders import box_inertia, single_body
 
 from urblc.runtime.commands import ConstantSource
 from urblc.runtime.dynamics import System
-from urblc.runtime.integrator import Stepper
 from urblc.runtime.simulate import Timing, simulate
 
 CURRENT = [0.3, -0.2, 0.1]  # [m/s], world ENU
@@ -40,23 +39,6 @@ def test_unpowered_bluerov2_drifts_with_the_current_and_rises(bluerov2):
     last = (traj.q[-1, :3] - traj.q[-11, :3]) / (traj.time[-1] - traj.time[-11])
     rise = bluerov2.net_buoyancy / bluerov2.damping[2, 2]
     np.testing.assert_allclose(last, [CURRENT[0], CURRENT[1], rise], rtol=1e-3, atol=1e-4)
-
-
-def test_fused_rhs_matches_the_plain_equations_in_a_current(bluerov2):
-    drifting = dataclasses.replace(bluerov2, current=np.array(CURRENT))
-    system = System(drifting)
-    stepper = Stepper(system, 0.02)
-    rng = np.random.default_rng(5)
-    for _ in range(10):
-        q, _ = system.initial_state(rng.normal(size=3), rng.uniform(-1, 1, size=3))
-        y = (
-            rng.normal(size=system.ny)
-            * np.r_[np.ones(6), 300 * np.ones(6), 10 * np.ones(6), 14.8 * np.ones(6)]
-        )
-        u = rng.uniform(-1, 1, size=6)
-        fused = stepper.rhs(q, y, u * drifting.thrusters.voltage)[0]
-        plain = system.rhs(q, y, u)
-        np.testing.assert_allclose(fused, plain, rtol=1e-12, atol=1e-9 * np.abs(plain).max())
 
 
 def test_current_changes_thrust_as_the_water_speed_past_the_propeller(bluerov2):

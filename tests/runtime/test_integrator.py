@@ -2,24 +2,35 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
+import pytest
 
 from urblc.runtime.dynamics import System
 from urblc.runtime.integrator import Stepper
 
+WATERS = {
+    "deep still water": {},
+    "a current": {"current": np.array([0.3, -0.2, 0.1])},
+    "a free surface": {"surface": 0.0},
+}
 
-def test_fused_rhs_matches_the_plain_equations(bluerov2):
-    system = System(bluerov2)
+
+@pytest.mark.parametrize("water", list(WATERS))
+def test_fused_rhs_matches_the_plain_equations(bluerov2, water):
+    """On random states (depths within the surface's reach, all attitudes, any command)."""
+    vehicle = dataclasses.replace(bluerov2, **WATERS[water])
+    system = System(vehicle)
     stepper = Stepper(system, 0.02)
     rng = np.random.default_rng(7)
-    for _ in range(20):
-        q, _ = system.initial_state(rng.normal(size=3), rng.uniform(-1, 1, size=3))
-        y = rng.normal(size=system.ny)
-        y[6:12] *= 300.0  # rotor speeds [rad/s]
-        y[12:18] *= 10.0  # currents [A]
-        y[18:] *= 14.8  # voltages [V]
+    scale = np.r_[np.ones(6), 300 * np.ones(6), 10 * np.ones(6), 14.8 * np.ones(6)]
+    for _ in range(20):  # y: twist, rotor speeds [rad/s], currents [A], voltages [V]
+        position = np.r_[rng.normal(size=2), rng.uniform(-0.2, 0.2)]
+        q, _ = system.initial_state(position, rng.uniform(-1, 1, size=3))
+        y = rng.normal(size=system.ny) * scale
         u = rng.uniform(-1, 1, size=6)
-        fused = stepper.rhs(q, y, u * bluerov2.thrusters.voltage)[0]
+        fused = stepper.rhs(q, y, u * vehicle.thrusters.voltage)[0]
         plain = system.rhs(q, y, u)
         np.testing.assert_allclose(fused, plain, rtol=1e-12, atol=1e-9 * np.abs(plain).max())
 

@@ -82,22 +82,6 @@ def test_the_bluerov2_floats_with_its_weight_of_water_submerged(bluerov2):
     assert abs(traj.y[-1, 2]) < 1e-3
 
 
-def test_fused_rhs_matches_the_plain_equations_at_the_surface(bluerov2):
-    floating = dataclasses.replace(bluerov2, surface=0.0)
-    system = System(floating)
-    stepper = Stepper(system, 0.02)
-    rng = np.random.default_rng(9)
-    scale = np.r_[np.ones(6), 300 * np.ones(6), 10 * np.ones(6), 14.8 * np.ones(6)]
-    for _ in range(10):
-        position = np.array([0.0, 0.0, rng.uniform(-0.2, 0.2)])
-        q, _ = system.initial_state(position, rng.uniform(-0.5, 0.5, size=3))
-        y = rng.normal(size=system.ny) * scale
-        u = rng.uniform(-1, 1, size=6)
-        fused = stepper.rhs(q, y, u * floating.thrusters.voltage)[0]
-        plain = system.rhs(q, y, u)
-        np.testing.assert_allclose(fused, plain, rtol=1e-12, atol=1e-9 * np.abs(plain).max())
-
-
 def test_the_surface_survives_the_build_artifact(bluerov2, tmp_path):
     from urblc.compile.artifact import load, save
 

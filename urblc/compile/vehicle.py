@@ -60,12 +60,13 @@ class CompiledVehicle:
         alloc = allocation(self.thrusters, self.thruster_axes, self.thruster_positions, self.cg)
         object.__setattr__(self, "allocation", alloc)
 
-    def current_at(self, t: float) -> np.ndarray:
-        """Water velocity in the world at time t [m/s]."""
+    def current_at(self, t: float | np.ndarray) -> np.ndarray:
+        """Water velocity in the world at time(s) t [m/s]: shape (3,) or (len(t), 3)."""
+        t = np.asarray(t, dtype=float)
         if self.current.ndim == 1:
-            return self.current
+            return np.broadcast_to(self.current, (*t.shape, 3)).copy()
         times = self.current[:, 0]
-        return np.array([np.interp(t, times, self.current[:, i]) for i in (1, 2, 3)])
+        return np.stack([np.interp(t, times, self.current[:, i]) for i in (1, 2, 3)], axis=-1)
 
     @property
     def volume(self) -> float:

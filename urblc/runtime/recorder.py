@@ -31,8 +31,7 @@ def columns(vehicle: CompiledVehicle, traj: Trajectory) -> tuple[list[str], np.n
     nu = traj.y[:, :6]
     omega = traj.y[:, 6:nv]
     relative = nu.copy()  # the propellers see the flow relative to the water
-    flow = np.array([vehicle.current_at(t) for t in traj.time])
-    relative[:, :3] -= world_to_body(traj.q[:, 3:7], flow.T) if len(flow) else 0.0
+    relative[:, :3] -= world_to_body(traj.q[:, 3:7], vehicle.current_at(traj.time).T)
     va = relative @ prop.G.T
     thrust = prop.thrust(prop.dir * omega, va)
     current = traj.y[:, nv : nv + n]
