@@ -364,7 +364,7 @@ def test_vehicle_file_not_found(tmp_path: Path, out: Path, command: str) -> None
         expected = f"{missing}: vehicle file not found"
     elif command == "build":
         args = ["build", missing, "-o", out / "b.urblc"]
-        expected = f"{missing}: file not found"
+        expected = f"{missing}: vehicle file not found (bundled vehicles: bluerov2, bluerov2/"
     else:
         args = ["profiles", "--vehicle", missing]
         expected = f"{missing}: vehicle file not found"

@@ -1,4 +1,8 @@
-"""Where the bundled vehicles live (inside the installed package as ``urblc.vehicles``)."""
+"""Where the bundled vehicles live (inside the installed package as ``urblc.vehicles``).
+
+A vehicle folder holds ``vehicle.yaml`` (named after the folder, e.g. ``bluerov2``) and may
+hold variants next to it (``bluerov2/fossen`` is ``vehicles/bluerov2/fossen.yaml``).
+"""
 
 from __future__ import annotations
 
@@ -14,10 +18,16 @@ def vehicles_dir() -> Path:
 
 
 def bundled_vehicles() -> list[str]:
-    """Names of the bundled vehicles."""
-    return sorted(p.parent.name for p in vehicles_dir().glob("*/vehicle.yaml"))
+    """Names of the bundled vehicles and their variants."""
+    names = []
+    for path in sorted(vehicles_dir().glob("*/*.yaml")):
+        folder = path.parent.name
+        names.append(folder if path.stem == "vehicle" else f"{folder}/{path.stem}")
+    return sorted(names)
 
 
 def vehicle_path(name: str = DEFAULT_VEHICLE) -> Path:
-    """The overlay of a bundled vehicle."""
+    """The overlay of a bundled vehicle (``bluerov2``) or variant (``bluerov2/fossen``)."""
+    if "/" in name:
+        return vehicles_dir() / f"{name}.yaml"
     return vehicles_dir() / name / "vehicle.yaml"

@@ -18,8 +18,8 @@ from urblc import __version__
 from urblc.errors import UrblcError
 
 VEHICLE_HELP = (
-    "Vehicle: an overlay YAML (compiled on the fly) or a build artifact from `urblc build`. "
-    "Default: the bundled BlueROV2."
+    "Vehicle: an overlay YAML (compiled on the fly), a build artifact from `urblc build`, "
+    "or a bundled vehicle by name (bluerov2, bluerov2/fossen). Default: the bundled BlueROV2."
 )
 
 
@@ -62,20 +62,17 @@ def main() -> None:
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
 @click.option("--no-artifact", is_flag=True, help="Only validate and print the summary.")
 def build(vehicle: Path | None, output: Path | None, as_json: bool, no_artifact: bool) -> None:
-    """Validate and compile VEHICLE (an overlay YAML; default: the bundled BlueROV2).
+    """Validate and compile VEHICLE (an overlay YAML or a bundled name; default: bluerov2).
 
     Prints mass, displaced volume, net buoyancy, centres of gravity and buoyancy, the
     thrust allocation matrix with its rank and condition number, and warnings. Writes a
     build artifact that `urblc run --vehicle` loads without re-reading the URDF.
     """
-    from urblc.bundled import vehicle_path
     from urblc.compile.summary import format_summary, summary
     from urblc.compile.vehicle import compile_path
+    from urblc.resolve import vehicle_file
 
-    path = vehicle if vehicle is not None else vehicle_path()
-    if path.is_dir():
-        path = path / "vehicle.yaml"
-    compiled = compile_path(path)
+    compiled = compile_path(vehicle_file(vehicle))
     target = None
     if not no_artifact:
         from urblc.compile.artifact import save

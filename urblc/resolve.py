@@ -5,7 +5,7 @@ from __future__ import annotations
 import zipfile
 from pathlib import Path
 
-from urblc.bundled import vehicle_path
+from urblc.bundled import bundled_vehicles, vehicle_path
 from urblc.compile.vehicle import CompiledVehicle
 from urblc.errors import SpecError, UrblcError
 from urblc.schema.profile import LoadedProfile, load_profile
@@ -13,7 +13,7 @@ from urblc.schema.profile import LoadedProfile, load_profile
 
 def load_any_vehicle(spec: str | Path | None) -> CompiledVehicle:
     """A build artifact (``urblc build`` output) or an overlay YAML; default: the BlueROV2."""
-    path = _vehicle_file(spec)
+    path = vehicle_file(spec)
     if path.suffix == ".urblc" or zipfile.is_zipfile(path):
         from urblc.compile.artifact import load
 
@@ -23,18 +23,22 @@ def load_any_vehicle(spec: str | Path | None) -> CompiledVehicle:
     return compile_path(path)
 
 
-def _vehicle_file(spec: str | Path | None) -> Path:
+def vehicle_file(spec: str | Path | None) -> Path:
+    """A path as given, else a bundled vehicle by name (``bluerov2/fossen``)."""
     path = vehicle_path() if spec is None else Path(spec)
     if path.is_dir():
         path = path / "vehicle.yaml"
+    if not path.exists() and spec is not None and str(spec) in bundled_vehicles():
+        path = vehicle_path(str(spec))
     if not path.exists():
-        raise UrblcError(f"{path}: vehicle file not found")
+        names = ", ".join(bundled_vehicles())
+        raise UrblcError(f"{path}: vehicle file not found (bundled vehicles: {names})")
     return path
 
 
 def vehicle_profiles(spec: str | Path | None) -> tuple[str, Path, list[Path]]:
     """(vehicle name, profile folder, profile files) without compiling an overlay."""
-    path = _vehicle_file(spec)
+    path = vehicle_file(spec)
     if path.suffix == ".urblc" or zipfile.is_zipfile(path):
         vehicle = load_any_vehicle(path)
         return vehicle.name, Path(vehicle.profiles_dir), profile_names(vehicle)

@@ -11,11 +11,13 @@ message is wrong or unclear; the reason says what happens today.
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from urblc.compile.vehicle import compile_path
@@ -60,8 +62,8 @@ simulation:
 """
 
 TOP_KEYS = (
-    "defaults, description, initial, joystick, links, name, profiles, simulation, thrusters, "
-    "urdf, water"
+    "defaults, description, fossen, initial, joystick, links, name, profiles, simulation, "
+    "thrusters, urdf, water"
 )
 THRUSTER_KEYS = "axis, direction, link, motor, position, propeller, rotor, supply"
 
@@ -1154,3 +1156,127 @@ def test_every_spec_error_is_a_urblc_error(folder: Path) -> None:
     path = write(folder, edit("  bottom_plate: {density", "  bottom_plat: {density"))
     with pytest.raises(UrblcError):
         compile_path(path)
+
+
+# --- Fossen hydrodynamics (issue #5): physically impossible matrices are refused --------------
+FOSSEN = """\
+fossen:
+  frame: frd
+  added_mass: [5.5, 12.7, 14.6, 0.12, 0.12, 0.12]
+  linear_damping: [4.03, 6.22, 5.18, 0.07, 0.07, 0.07]
+  quadratic_damping: [18.18, 21.66, 36.99, 1.55, 1.55, 1.55]
+"""
+GOOD_FOSSEN = GOOD + FOSSEN
+ROWS = "\n".join(
+    "    - [" + ", ".join("1.0" if i == j else "0.0" for j in range(6)) + "]" for i in range(6)
+)
+MATRIX = GOOD + "fossen:\n  added_mass:\n" + ROWS + "\n"
+
+
+def fossen_edit(old: str, new: str) -> str:
+    return edit(old, new, GOOD_FOSSEN)
+
+
+FOSSEN_CASES = [
+    pytest.param(
+        Bad(
+            edit(
+                "    - [0.0, 0.0, 1.0, 0.0, 0.0, 0.0]",
+                "    - [0.3, 0.0, 1.0, 0.0, 0.0, 0.0]",
+                MATRIX,
+            ),
+            "fossen.added_mass",
+            re.escape("added_mass must be symmetric: [0][2] = 0 but [2][0] = 0.3"),
+            at="added_mass:",
+        ),
+        id="added-mass-not-symmetric",
+    ),
+    pytest.param(
+        Bad(
+            edit(
+                "    - [1.0, 0.0, 0.0, 0.0, 0.0, 0.0]\n    - [0.0, 1.0",
+                "    - [1.0, 2.0, 0.0, 0.0, 0.0, 0.0]\n    - [2.0, 1.0",
+                MATRIX,
+            ),
+            "fossen.added_mass",
+            re.escape("added_mass must be positive semi-definite; it has eigenvalue -1"),
+            at="added_mass:",
+        ),
+        id="added-mass-indefinite",
+    ),
+    pytest.param(
+        Bad(
+            fossen_edit("[5.5, 12.7,", "[5.5, -12.7,"),
+            "fossen.added_mass",
+            re.escape("added_mass must be positive semi-definite; it has eigenvalue -12.7"),
+            at="added_mass:",
+        ),
+        id="added-mass-negative",
+    ),
+    pytest.param(
+        Bad(
+            fossen_edit("[4.03, 6.22,", "[-4.03, 6.22,"),
+            "fossen.linear_damping",
+            re.escape(
+                "negative linear damping -4.03 on x: damping must take energy out (give the "
+                "magnitude, not SNAME's negative X_u)"
+            ),
+            at="linear_damping:",
+        ),
+        id="linear-damping-negative",
+    ),
+    pytest.param(
+        Bad(
+            edit("added_mass:", "linear_damping:", MATRIX).replace(
+                "    - [0.0, 1.0, 0.0, 0.0, 0.0, 0.0]", "    - [3.0, 1.0, 0.0, 0.0, 0.0, 0.0]"
+            ),
+            "fossen.linear_damping",
+            re.escape(
+                "linear_damping would add energy: its symmetric part has eigenvalue -0.5 < 0"
+            ),
+            at="linear_damping:",
+        ),
+        id="linear-damping-adds-energy",
+    ),
+    pytest.param(
+        Bad(
+            fossen_edit("[18.18, 21.66,", "[-18.18, 21.66,"),
+            "fossen.quadratic_damping[0]",
+            re.escape("Input should be greater than or equal to 0"),
+            at="quadratic_damping:",
+        ),
+        id="quadratic-damping-negative",
+    ),
+    pytest.param(
+        Bad(
+            fossen_edit("[5.5, 12.7, 14.6, 0.12, 0.12, 0.12]", "[5.5, 12.7, 14.6]"),
+            "fossen.added_mass",
+            re.escape("expected 6 numbers (the diagonal) or a 6×6 matrix (6 rows of 6 numbers)"),
+            at="added_mass:",
+        ),
+        id="added-mass-three-numbers",
+    ),
+    pytest.param(
+        Bad(
+            fossen_edit("frame: frd", "frame: ned"),
+            "fossen.frame",
+            re.escape("Input should be 'flu' or 'frd'"),
+            at="frame:",
+        ),
+        id="unknown-frame",
+    ),
+]
+
+
+@pytest.mark.parametrize("case", FOSSEN_CASES)
+def test_bad_fossen_section(folder: Path, case: Bad) -> None:
+    """The message, then the value as given (`(got …)`, as for every value error)."""
+    test_bad_overlay(folder, dataclasses.replace(case, message=case.message + r" \(got .+\)"))
+
+
+def test_good_fossen_section_compiles(folder: Path) -> None:
+    vehicle = compile_path(write(folder, GOOD_FOSSEN))
+    assert vehicle.fossen is not None
+    np.testing.assert_allclose(
+        np.diag(vehicle.fossen.added_mass), [5.5, 12.7, 14.6, 0.12, 0.12, 0.12]
+    )

@@ -15,13 +15,14 @@ from typing import Any, cast
 import numpy as np
 
 from urblc.atomic import atomic_write
+from urblc.compile.fossen import FossenTerms
 from urblc.compile.hydro import LinkField
 from urblc.compile.thrusters import ThrusterParams
 from urblc.compile.vehicle import CompiledVehicle
 from urblc.errors import ArtifactError
 
 FORMAT = "urblc-artifact"
-VERSION = 2  # 2: water current and surface, drag tensors
+VERSION = 3  # 2: water current and surface, drag tensors; 3: Fossen terms
 
 
 def save(vehicle: CompiledVehicle, path: Path) -> None:
@@ -37,6 +38,7 @@ def save(vehicle: CompiledVehicle, path: Path) -> None:
         "source": vehicle.source,
         "profiles_dir": vehicle.profiles_dir,
         "surface": vehicle.surface,
+        "fossen": vehicle.fossen is not None,
         "joystick": vehicle.joystick,
         "scalars": {
             "fluid_density": vehicle.fluid_density,
@@ -76,8 +78,19 @@ def save(vehicle: CompiledVehicle, path: Path) -> None:
     }
     for name in ThrusterParams.FIELDS:
         arrays[f"thruster_{name}"] = getattr(vehicle.thrusters, name)
+    if vehicle.fossen is not None:
+        for name in FOSSEN_SHAPES:
+            arrays[f"fossen_{name}"] = getattr(vehicle.fossen, name)
     with atomic_write(path, "wb") as out:
         np.savez(out, **cast(dict[str, Any], arrays))
+
+
+FOSSEN_SHAPES = {
+    "added_mass": (6, 6),
+    "linear_damping": (6, 6),
+    "quadratic_damping": (6,),
+    "point": (3,),
+}
 
 
 def _check_arrays(arrays: dict[str, np.ndarray], header: dict) -> None:
@@ -96,6 +109,10 @@ def _check_arrays(arrays: dict[str, np.ndarray], header: dict) -> None:
         "link_table": (links, 18),
         **{f"thruster_{name}": (n,) for name in ThrusterParams.FIELDS},
     }
+    if not isinstance(header["fossen"], bool):
+        raise ValueError(f"header fossen is {header['fossen']!r}, expected true or false")
+    if header["fossen"]:
+        shapes.update({f"fossen_{name}": shape for name, shape in FOSSEN_SHAPES.items()})
     current = arrays["current"]
     if not (current.shape == (3,) or (current.ndim == 2 and current.shape[1] == 4)):
         raise ValueError(f"current has shape {current.shape}, expected (3,) or (m, 4)")
@@ -170,6 +187,11 @@ def load(path: Path) -> CompiledVehicle:
         )
         _check_arrays(arrays, header)
         joystick = _joystick(header)
+        fossen = (
+            FossenTerms(**{name: arrays[f"fossen_{name}"] for name in FOSSEN_SHAPES})
+            if header["fossen"]
+            else None
+        )
         return CompiledVehicle(
             name=header["name"],
             description=header["description"],
@@ -198,6 +220,7 @@ def load(path: Path) -> CompiledVehicle:
             source=header["source"],
             profiles_dir=header["profiles_dir"],
             joystick=joystick,
+            fossen=fossen,
         )
     except ArtifactError:
         raise

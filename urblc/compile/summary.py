@@ -57,6 +57,13 @@ def warnings(vehicle: CompiledVehicle) -> list[str]:
     return out
 
 
+def linear_damping(vehicle: CompiledVehicle) -> np.ndarray:
+    """6×6 linear damping at the root: the field's drag plus Fossen's D_l."""
+    if vehicle.fossen is None:
+        return vehicle.damping
+    return vehicle.damping + vehicle.fossen.linear_damping
+
+
 def summary(vehicle: CompiledVehicle) -> dict[str, Any]:
     """Machine-readable summary (``urblc build --json``)."""
     alloc = vehicle.allocation
@@ -77,6 +84,12 @@ def summary(vehicle: CompiledVehicle) -> dict[str, Any]:
         "center_of_gravity_m": vehicle.cg.tolist(),
         "center_of_buoyancy_m": vehicle.cb.tolist(),
         "righting_moment_Nm_per_rad": righting_moment(vehicle),
+        "hydrodynamics": "field + fossen" if vehicle.fossen is not None else "field",
+        "linear_damping": linear_damping(vehicle).tolist(),
+        "added_mass": None if vehicle.fossen is None else vehicle.fossen.added_mass.tolist(),
+        "quadratic_damping": None
+        if vehicle.fossen is None
+        else vehicle.fossen.quadratic_damping.tolist(),
         "thrusters": vehicle.thruster_names,
         "allocation_matrix": alloc.matrix.tolist(),
         "allocation_rank": alloc.rank,
@@ -110,6 +123,13 @@ def format_summary(vehicle: CompiledVehicle) -> str:
         f"(BG = {(vehicle.cb[2] - vehicle.cg[2]) * 1000:+.1f} mm, righting "
         f"{s['righting_moment_Nm_per_rad']:.3f} N·m/rad)",
     ]
+    diag = ", ".join(f"{d:.3g}" for d in np.diag(linear_damping(vehicle)))
+    lines.append(f"  linear damping      diag ({diag}) N·s/m, N·m·s/rad at the root")
+    if vehicle.fossen is not None:
+        added = ", ".join(f"{d:.3g}" for d in np.diag(vehicle.fossen.added_mass))
+        quad = ", ".join(f"{d:.3g}" for d in vehicle.fossen.quadratic_damping)
+        lines.append(f"  added mass (Fossen) diag ({added}) kg, kg·m² at the root")
+        lines.append(f"  quadratic damping   ({quad}) N·s²/m², N·m·s²/rad² (Fossen)")
     if vehicle.thruster_names:
         names = vehicle.thruster_names
         lines.append("  thrust allocation B: thrust [N] -> wrench at the CG, body axes (FLU)")

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from urblc.compile.fossen import FossenTerms, fossen_terms
 from urblc.compile.hydro import LinkField, buoyancy_matrix, centre_of_buoyancy, damping_matrix
 from urblc.compile.thrusters import Allocation, ThrusterParams, allocation
 
@@ -54,6 +55,7 @@ class CompiledVehicle:
     # resolved joystick section (``JoystickSpec.mapping()``), plain JSON-able data that
     # ``urblc.runtime.joystick.JoystickMap`` reads
     joystick: dict[str, Any]
+    fossen: FossenTerms | None = None  # added mass, Coriolis, damping (None: field only)
     allocation: Allocation = field(init=False)
 
     def __post_init__(self) -> None:
@@ -205,6 +207,7 @@ def compile_vehicle(loaded: LoadedVehicle) -> CompiledVehicle:
         source=str(loaded.path),
         profiles_dir=str(loaded.profiles_dir),
         joystick=spec.joystick.mapping(),
+        fossen=fossen_terms(spec.fossen) if spec.fossen is not None else None,
     )
 
 

@@ -51,8 +51,15 @@ class System:
 
             self.surface = FreeSurface(vehicle, vehicle.surface)
             buoyancy = np.zeros_like(buoyancy)
+        self.fossen = None
+        damping = vehicle.damping
+        if vehicle.fossen is not None:  # its linear damping joins the field's
+            from urblc.runtime.fossen import FossenModel
+
+            self.fossen = FossenModel(vehicle.fossen)
+            damping = damping + self.fossen.linear_damping
         self.forces: list[ForceModel] = (
-            forces if forces is not None else [FieldModel(vehicle.damping, buoyancy)]
+            forces if forces is not None else [FieldModel(damping, buoyancy)]
         )
         self.prop = PropellerModel(
             vehicle.thrusters, vehicle.thruster_axes, vehicle.thruster_positions
@@ -65,10 +72,20 @@ class System:
             raise ValueError("model must be a free-flyer with one rotor joint per thruster")
         self.ny = self.nv + 2 * n
         self.tau = np.zeros(self.nv)
-        # ν̇ ≈ −M⁻¹ D ν: M the rigid-body mass matrix, constant in body axes (rigid vehicle)
-        M = pin.crba(self.model, self.data, pin.neutral(self.model))[:6, :6]
-        M = 0.5 * (M + M.T)
-        self.body_jacobian = -np.linalg.solve(M, sum(f.damping for f in self.forces))
+        # M: the rigid mass matrix, constant in body axes (rigid vehicle, axisymmetric rotors)
+        M = pin.crba(self.model, self.data, pin.neutral(self.model))
+        M = np.triu(M) + np.triu(M, 1).T  # CRBA fills the upper triangle
+        self.mass_map = None
+        self.body_mass = M[:6, :6].copy()  # with the added mass, if any
+        if self.fossen is not None and self.fossen.has_added_mass:
+            from urblc.runtime.fossen import MassMap
+
+            self.mass_map = MassMap(M, self.fossen.added_mass)
+            self.body_mass += self.fossen.added_mass
+        # ν̇ ≈ −(M + M_A)⁻¹ D ν: the constant, linear body damping
+        self.body_jacobian = -np.linalg.solve(
+            self.body_mass, sum((f.damping for f in self.forces), np.zeros((6, 6)))
+        )
 
     # --- state -----------------------------------------------------------------------
     def initial_state(self, position, rpy) -> tuple[np.ndarray, np.ndarray]:
@@ -122,13 +139,25 @@ class System:
             wrench = wrench + force.wrench(rel, up, t)
         if self.surface is not None:
             wrench = wrench + self.surface.wrench(q[2], up)
+        if self.fossen is not None:
+            wrench = wrench + self.fossen.wrench(rel, self.flow_in_body(q))
         tau[:6] = wrench
         tau[6:] = p.dir * (p.k * cur - p.d * s + load)
         out = np.empty(self.ny)
         out[:nv] = self.pin.aba(self.model, self.data, q, v, tau)
+        if self.mass_map is not None:
+            out[:nv] = self.mass_map(out[:nv])
         out[nv : nv + n] = (volt - p.R * cur - p.k * s) / p.L
         out[nv + n :] = (u * p.vsup - volt) / p.lag
         return out
+
+    def body_jacobian_at(self, q: np.ndarray, nu: np.ndarray) -> np.ndarray:
+        """∂ν̇/∂ν of the damping at this state: the constant part plus quadratic damping."""
+        if self.fossen is None or not self.fossen.has_quadratic:
+            return self.body_jacobian
+        rel = self.relative_twist(q, nu)
+        damping = sum((f.damping for f in self.forces), np.zeros((6, 6)))
+        return np.linalg.solve(self.body_mass, self.fossen.quadratic_jacobian(rel) - damping)
 
     # --- outputs --------------------------------------------------------------------------
     def thruster_outputs(self, q: np.ndarray, y: np.ndarray) -> dict[str, np.ndarray]:

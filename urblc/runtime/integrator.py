@@ -102,6 +102,7 @@ class Stepper:
             L[part, flow] = -L[part, :3]
         self.L = L
         self.has_current = system.varying_current or bool(np.any(system.flow != 0.0))
+        self.varying_body = system.fossen is not None and system.fossen.has_quadratic
         # tau += N @ [thrust; k_m/η v_a slip]
         N = np.zeros((nv, 2 * n))
         N[:6, :n] = p.Bt[:, :n]
@@ -173,7 +174,14 @@ class Stepper:
         tau = lin[:nv] + self.N @ tn
         if sysm.surface is not None:
             tau[:6] += sysm.surface.wrench(float(q[2]), z[ny : ny + 3])
+        if sysm.fossen is not None:
+            flow = z[ny + 3 : ny + 6]
+            rel = y[:6].copy()
+            rel[:3] -= flow
+            tau[:6] += sysm.fossen.wrench(rel, flow)
         acc = sysm.pin.aba(sysm.model, sysm.data, q, y[:nv], tau)
+        if sysm.mass_map is not None:
+            acc = sysm.mass_map(acc)
         return np.concatenate((acc, lin[self.r_rates])), lin[self.r_va], lin[self.r_slip]
 
     def step(
@@ -198,6 +206,8 @@ class Stepper:
         (winv, one_a0, a1, one_b, cj, cl, cjcl, cw0, gh_l, vfac) = self._coefficients(h)
         target = u * self.vsup
         f0, va, slip = self.rhs(q, y, target)
+        if self.varying_body:  # quadratic damping: W's body block at this state
+            winv = np.linalg.inv(np.eye(6) - GAMMA * h * self.system.body_jacobian_at(q, y[:6]))
         # per-thruster 2×2 blocks of W⁻¹ and the coupling of ω to ν
         one_a = one_a0 + a1 * va
         inv_det = 1.0 / (one_a * one_b + cjcl)

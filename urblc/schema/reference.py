@@ -13,6 +13,7 @@ from pydantic_core import PydanticUndefined
 
 from urblc.schema.profile import Demand, ProfileSpec, Segment
 from urblc.schema.vehicle import (
+    Fossen,
     InitialPose,
     LinkHydro,
     Motor,
@@ -34,6 +35,7 @@ SECTIONS: list[tuple[str, type[BaseModel]]] = [
     ("`thrusters.<name>.propeller`", Propeller),
     ("`thrusters.<name>.rotor`", Rotor),
     ("`thrusters.<name>.supply`", Supply),
+    ("`fossen`", Fossen),
     ("`simulation`", Simulation),
     ("`initial`", InitialPose),
     ("top level of a profile", ProfileSpec),
@@ -74,6 +76,8 @@ def _default(field: Any) -> str:
         return "see its table"
     if value is None:
         return "—"
+    if isinstance(value, tuple) and value and isinstance(value[0], tuple):
+        return "zeros" if not any(any(row) for row in value) else "see its table"
     if isinstance(value, tuple):
         return "[" + ", ".join(f"{v:g}" for v in value) + "]"
     return f"`{value}`" if isinstance(value, str) else f"{value:g}"
@@ -83,6 +87,10 @@ def _default(field: Any) -> str:
 TYPE_NAMES = {
     ("LinkHydro", "drag_area"): "number or [A_x, A_y, A_z]",
     ("Water", "current"): "[vx, vy, vz] or rows [t, vx, vy, vz]",
+    ("Fossen", "frame"): "`flu` or `frd`",
+    ("Fossen", "added_mass"): "6 numbers or 6×6",
+    ("Fossen", "linear_damping"): "6 numbers or 6×6",
+    ("Fossen", "quadratic_damping"): "6 numbers",
 }
 
 

@@ -172,6 +172,112 @@ class Thruster(Frozen):
         return (axis[0] / norm, axis[1] / norm, axis[2] / norm)
 
 
+def _six_or_matrix(value: Any) -> Any:
+    """Six numbers (a diagonal) or a 6×6 matrix (six rows of six)."""
+
+    def numbers(row: Any) -> bool:
+        return isinstance(row, list | tuple) and all(
+            not isinstance(x, bool) and isinstance(x, int | float) for x in row
+        )
+
+    if isinstance(value, list | tuple) and len(value) == 6:
+        if numbers(value):
+            return [[float(value[i]) if i == j else 0.0 for j in range(6)] for i in range(6)]
+        if all(numbers(row) and len(row) == 6 for row in value):
+            return [[float(x) for x in row] for row in value]
+    raise ValueError("expected 6 numbers (the diagonal) or a 6×6 matrix (6 rows of 6 numbers)")
+
+
+Matrix6 = Annotated[tuple[tuple[Number, ...], ...], BeforeValidator(_six_or_matrix)]
+Six = tuple[NonNegative, NonNegative, NonNegative, NonNegative, NonNegative, NonNegative]
+
+AXIS_NAMES = ("x", "y", "z", "roll", "pitch", "yaw")
+
+
+def _symmetric(name: str, m: tuple[tuple[float, ...], ...]) -> None:
+    for i in range(6):
+        for j in range(i + 1, 6):
+            if abs(m[i][j] - m[j][i]) > 1e-9 * max(1.0, abs(m[i][j]), abs(m[j][i])):
+                raise ValueError(
+                    f"{name} must be symmetric: [{i}][{j}] = {m[i][j]:g} but "
+                    f"[{j}][{i}] = {m[j][i]:g}"
+                )
+
+
+def _lowest_eigenvalue(m: tuple[tuple[float, ...], ...]) -> float:
+    import numpy as np
+
+    a = np.array(m, dtype=float)
+    return float(np.linalg.eigvalsh(0.5 * (a + a.T)).min())
+
+
+class Fossen(Frozen):
+    """Fossen's rigid-body hydrodynamics (Fossen 2011, ch. 6): M_A ν̇_r + C_A(ν_r) ν_r + D(ν_r) ν_r.
+
+    ν_r = [u v w p q r] relative to the water, at ``point``. Matrices are the positive
+    ones of the equation (M_A = −diag(X_u̇, …) in SNAME notation; damping likewise),
+    in the frame named by ``frame``. Buoyancy and weight stay with the links (field).
+    """
+
+    frame: Literal["flu", "frd"] = Field(
+        "flu",
+        description="axes the matrices are written in: flu (x forward, y left, z up: "
+        "ours) or frd (x forward, y starboard, z down: Fossen's/SNAME's, converted on build)",
+    )
+    point: Vec3 = Field(
+        (0.0, 0.0, 0.0),
+        description="where the coefficients are taken (e.g. the centre of gravity), in the "
+        "root link frame [m]",
+    )
+    added_mass: Matrix6 = Field(
+        ((0.0,) * 6,) * 6,
+        description="added mass M_A: 6 numbers (diagonal) or 6×6 [kg, kg·m, kg·m²]; "
+        "symmetric, positive semi-definite",
+    )
+    linear_damping: Matrix6 = Field(
+        ((0.0,) * 6,) * 6,
+        description="linear damping D_l: 6 numbers (diagonal) or 6×6 [N·s/m, N·s, N·m·s/rad]; "
+        "wrench −D_l ν_r, must dissipate (symmetric part positive semi-definite)",
+    )
+    coriolis: bool = Field(
+        True,
+        description="include the added-mass Coriolis and centripetal term C_A(ν_r) ν_r (its "
+        "Munk moment turns a body broadside to the flow); false: neglected",
+    )
+    quadratic_damping: Six = Field(
+        (0.0,) * 6,
+        description="quadratic damping per axis, ≥ 0 [N·s²/m², N·m·s²/rad²]: wrench "
+        "component −d_i |ν_i| ν_i",
+    )
+
+    @field_validator("added_mass")
+    @classmethod
+    def _spd_mass(cls, m: Any) -> Any:
+        _symmetric("added_mass", m)
+        low = _lowest_eigenvalue(m)
+        if low < -1e-9:
+            raise ValueError(
+                f"added_mass must be positive semi-definite; it has eigenvalue {low:g}"
+            )
+        return m
+
+    @field_validator("linear_damping")
+    @classmethod
+    def _dissipative(cls, m: Any) -> Any:
+        for i in range(6):
+            if m[i][i] < 0:
+                raise ValueError(
+                    f"negative linear damping {m[i][i]:g} on {AXIS_NAMES[i]}: damping must "
+                    "take energy out (give the magnitude, not SNAME's negative X_u)"
+                )
+        low = _lowest_eigenvalue(m)
+        if low < -1e-9:
+            raise ValueError(
+                f"linear_damping would add energy: its symmetric part has eigenvalue {low:g} < 0"
+            )
+        return m
+
+
 class Simulation(Frozen):
     """Default time steps and accuracy of a run (the CLI may override them)."""
 
@@ -228,6 +334,11 @@ class VehicleSpec(Frozen):
     initial: InitialPose = Field(InitialPose(), description="start pose of a run (at rest)")
     profiles: str = Field(
         "profiles", description="folder of command profiles, relative to this file"
+    )
+    fossen: Fossen | None = Field(
+        None,
+        description="Fossen's added mass, Coriolis and damping on the root body (see `fossen`); "
+        "null: the paper's field drag only",
     )
     joystick: JoystickSpec = Field(
         JoystickSpec(),

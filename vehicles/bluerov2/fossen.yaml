@@ -1,0 +1,94 @@
+# BlueROV2 with Fossen's hydrodynamics: the same vehicle as vehicle.yaml (URDF, parts,
+# masses, buoyancy and its centre, thrusters), with the paper's field drag replaced by the
+# published Fossen set (added mass, linear and quadratic damping).
+#
+# Source of the coefficients: C.-J. Wu, "6-DoF Modelling and Control of a Remotely Operated
+# Vehicle", Flinders University (2018), as used by the MIT-licensed Robotic-Decision-Making-Lab
+# "blue" project (shared reference page). There they are SNAME derivatives in FRD axes
+# (x forward, y starboard, z down), e.g. X_u̇ = −5.50 kg; here the positive matrices of
+# Fossen's equation M_A ν̇ + C_A ν + D ν, with `frame: frd`, so that urblc converts the
+# axes (T = diag(1, −1, −1, 1, −1, −1); the diagonal sets are unchanged by it).
+# The coefficients are taken at the centre of gravity, `point` (x, y, z = 0.07, 0, 5.77 mm
+# of this URDF, from `urblc build vehicles/bluerov2/vehicle.yaml`).
+# Weight, buoyancy and the restoring moment (BG = 20 mm) come from the parts, as in
+# vehicle.yaml: Wu's own set has 10.0 kg, 98.1 N weight, 100.06 N buoyancy and CB = CG.
+name: bluerov2-fossen
+description: BlueROV2 (standard, 6 thrusters), Fossen hydrodynamics of Wu (2018)
+urdf: ../../urdf/bluerov2.urdf
+profiles: profiles
+
+water:
+  density: 1000.0   # [kg/m³] fresh water
+  gravity: 9.81     # [m/s²]
+
+fossen:
+  frame: frd
+  coriolis: false
+  point: [0.0000679, 0.0, 0.00577]   # [m] the centre of gravity, root frame (FLU)
+  #               X_u̇    Y_v̇    Z_ẇ    K_ṗ   M_q̇   N_ṙ   (negated)
+  added_mass:     [5.50, 12.70, 14.60, 0.12, 0.12, 0.12]   # [kg, kg·m²]
+  #               X_u    Y_v    Z_w    K_p   M_q   N_r   (negated)
+  linear_damping: [4.03, 6.22, 5.18, 0.07, 0.07, 0.07]     # [N·s/m, N·m·s/rad]
+  #               X_u|u| Y_v|v| Z_w|w| K_p|p| M_q|q| N_r|r| (negated)
+  quadratic_damping: [18.18, 21.66, 36.99, 1.55, 1.55, 1.55]  # [N·s²/m², N·m·s²/rad²]
+
+defaults:
+  thruster:
+    direction: 1
+    motor: {resistance: 0.2008, inductance: 1.0e-4, constant: 0.0308}
+    propeller: {k_m: 0.0316, k_r: 0.0125, k_loss: 0.00207, efficiency: 0.4}
+    rotor: {inertia: 1.0e-6, damping: 0.0}
+    supply: {voltage: 14.8, lag: 0.1}
+
+# buoyancy only: the drag is Fossen's
+links:
+  # HDPE frame, 970 kg/m³
+  bottom_plate: {density: 970.0}
+  side_plate_left: {density: 970.0}
+  side_plate_right: {density: 970.0}
+  top_plate_front_left: {density: 970.0}
+  top_plate_front_right: {density: 970.0}
+  top_plate_rear_left: {density: 970.0}
+  top_plate_rear_right: {density: 970.0}
+  # fairing + polyurethane foam
+  fairing_front_left: {density: 288.0}
+  fairing_front_right: {density: 288.0}
+  fairing_rear_left: {density: 288.0}
+  fairing_rear_right: {density: 288.0}
+  # enclosures
+  electronics_enclosure: {density: 925.0}
+  battery_enclosure: {density: 830.0}
+  # lead ballast, 11.34 g/cm³
+  ballast_1: {density: 11340.0}
+  ballast_2: {density: 11340.0}
+  ballast_3: {density: 11340.0}
+  ballast_4: {density: 11340.0}
+  ballast_5: {density: 11340.0}
+  # lights
+  lumen_1: {density: 1000.0}
+  lumen_2: {density: 1000.0}
+  lumen_3: {density: 1000.0}
+  lumen_4: {density: 1000.0}
+  # T200 housings, 1.88 g/cm³
+  thruster_1: {density: 1880.0}
+  thruster_2: {density: 1880.0}
+  thruster_3: {density: 1880.0}
+  thruster_4: {density: 1880.0}
+  thruster_5: {density: 1880.0}
+  thruster_6: {density: 1880.0}
+
+# Paper Fig. 9: 1-4 vectored at 45° in the horizontal plane (1 front right, 2 front left,
+# 3 rear right, 4 rear left), 5 right and 6 left vertical.
+thrusters:
+  t1: {link: thruster_1, axis: [0.7071068, 0.7071068, 0.0], direction: 1}
+  t2: {link: thruster_2, axis: [0.7071068, -0.7071068, 0.0], direction: -1}
+  t3: {link: thruster_3, axis: [0.7071068, -0.7071068, 0.0], direction: 1}
+  t4: {link: thruster_4, axis: [0.7071068, 0.7071068, 0.0], direction: -1}
+  t5: {link: thruster_5, axis: [0.0, 0.0, 1.0], direction: -1}
+  t6: {link: thruster_6, axis: [0.0, 0.0, 1.0], direction: 1}
+
+simulation:
+  step: 1.0             # [s] largest step; the error control shortens it where needed
+  control_period: 0.02  # [s] commands sampled at 50 Hz
+  output_period: 0.1    # [s] CSV rows at 10 Hz (interpolated between steps)
+  tolerance: 3.0e-4     # local error per step
