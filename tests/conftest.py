@@ -11,3 +11,8 @@ from urblc.compile.vehicle import CompiledVehicle, compile_path
 @pytest.fixture(scope="session")
 def bluerov2() -> CompiledVehicle:
     return compile_path(vehicle_path())
+
+
+@pytest.fixture(scope="session")
+def bluerov2_fossen() -> CompiledVehicle:
+    return compile_path(vehicle_path("bluerov2/fossen"))

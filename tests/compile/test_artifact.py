@@ -426,3 +426,29 @@ def test_inconsistent_arrays_and_header(
     message = f"{path}: corrupted urblc build artifact ({detail})"
     with pytest.raises(ArtifactError, match="^" + re.escape(message) + "$"):
         load(path)
+
+
+def test_round_trip_fossen_terms(bluerov2_fossen: CompiledVehicle, tmp_path: Path) -> None:
+    path = tmp_path / "fossen.urblc"
+    save(bluerov2_fossen, path)
+    back = load(path)
+    assert back.fossen is not None and bluerov2_fossen.fossen is not None
+    for name in ("added_mass", "linear_damping", "quadratic_damping", "point"):
+        np.testing.assert_array_equal(
+            getattr(back.fossen, name), getattr(bluerov2_fossen.fossen, name)
+        )
+    assert back.fossen.coriolis == bluerov2_fossen.fossen.coriolis
+
+
+def test_fossen_arrays_missing_is_a_corrupted_artifact(
+    bluerov2_fossen: CompiledVehicle, tmp_path: Path
+) -> None:
+    path = tmp_path / "fossen.urblc"
+    save(bluerov2_fossen, path)
+    with np.load(path, allow_pickle=False) as npz:
+        arrays = {key: npz[key] for key in npz.files if key != "fossen_added_mass"}
+    broken = tmp_path / "broken.urblc"
+    with broken.open("wb") as out:
+        np.savez(out, **arrays)
+    with pytest.raises(ArtifactError, match=r"corrupted urblc build artifact .*fossen_added_mass"):
+        load(broken)

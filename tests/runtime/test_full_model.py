@@ -78,9 +78,12 @@ def _errors(vehicle, demand, duration, steps):
     return np.array(out)
 
 
-def test_integrator_converges_at_second_order(bluerov2):
-    """Against Radau (rtol 1e-10) on a 3-D manoeuvre with the stiff rotors included."""
-    err = _errors(bluerov2, [0.6, -0.3, 0.4, 0.0, 0.0, 0.3], 2.0, [0.04, 0.02, 0.01])
+@pytest.mark.parametrize("name", ["bluerov2", "bluerov2_fossen"])
+def test_integrator_converges_at_second_order(request, name):
+    """Against Radau (rtol 1e-10) on a 3-D manoeuvre with the stiff rotors included (and
+    with Fossen's added mass, Coriolis and quadratic damping: W's body block per step)."""
+    vehicle = request.getfixturevalue(name)
+    err = _errors(vehicle, [0.6, -0.3, 0.4, 0.0, 0.0, 0.3], 2.0, [0.04, 0.02, 0.01])
     ratios = err[:-1] / err[1:]
     assert np.all((ratios > 3.5) & (ratios < 4.6)), (err, ratios)
     assert err[1] < 1e-3  # the default-sized step is sub-millimetre here

@@ -7,13 +7,31 @@ import dataclasses
 import numpy as np
 import pytest
 
+from urblc.compile.fossen import FossenTerms
 from urblc.runtime.dynamics import System
 from urblc.runtime.integrator import Stepper
+
+
+def _fossen_terms() -> FossenTerms:
+    """Full (coupled) Fossen matrices at a point off the root, Coriolis on."""
+    rng = np.random.default_rng(11)
+    a, d = rng.normal(size=(6, 6)), rng.normal(size=(6, 6))
+    return FossenTerms(
+        added_mass=a @ a.T + np.eye(6),
+        linear_damping=d @ d.T,
+        quadratic_damping=np.array([18.0, 21.0, 37.0, 1.5, 1.6, 1.7]),
+        point=np.array([0.01, -0.02, 0.03]),
+    )
+
 
 WATERS = {
     "deep still water": {},
     "a current": {"current": np.array([0.3, -0.2, 0.1])},
     "a free surface": {"surface": 0.0},
+    "Fossen terms in a current": {
+        "fossen": _fossen_terms(),
+        "current": np.array([0.3, -0.2, 0.1]),
+    },
 }
 
 

@@ -38,7 +38,7 @@ def save(vehicle: CompiledVehicle, path: Path) -> None:
         "source": vehicle.source,
         "profiles_dir": vehicle.profiles_dir,
         "surface": vehicle.surface,
-        "fossen": vehicle.fossen is not None,
+        "fossen": None if vehicle.fossen is None else {"coriolis": vehicle.fossen.coriolis},
         "joystick": vehicle.joystick,
         "scalars": {
             "fluid_density": vehicle.fluid_density,
@@ -109,9 +109,12 @@ def _check_arrays(arrays: dict[str, np.ndarray], header: dict) -> None:
         "link_table": (links, 18),
         **{f"thruster_{name}": (n,) for name in ThrusterParams.FIELDS},
     }
-    if not isinstance(header["fossen"], bool):
-        raise ValueError(f"header fossen is {header['fossen']!r}, expected true or false")
-    if header["fossen"]:
+    fossen = header["fossen"]
+    if fossen is not None and not (
+        isinstance(fossen, dict) and isinstance(fossen.get("coriolis"), bool)
+    ):
+        raise ValueError(f"header fossen is {fossen!r}, expected null or {{'coriolis': bool}}")
+    if fossen is not None:
         shapes.update({f"fossen_{name}": shape for name, shape in FOSSEN_SHAPES.items()})
     current = arrays["current"]
     if not (current.shape == (3,) or (current.ndim == 2 and current.shape[1] == 4)):
@@ -188,8 +191,11 @@ def load(path: Path) -> CompiledVehicle:
         _check_arrays(arrays, header)
         joystick = _joystick(header)
         fossen = (
-            FossenTerms(**{name: arrays[f"fossen_{name}"] for name in FOSSEN_SHAPES})
-            if header["fossen"]
+            FossenTerms(
+                **{name: arrays[f"fossen_{name}"] for name in FOSSEN_SHAPES},
+                coriolis=header["fossen"]["coriolis"],
+            )
+            if header["fossen"] is not None
             else None
         )
         return CompiledVehicle(

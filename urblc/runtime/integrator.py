@@ -16,9 +16,10 @@ Why this method: with URBL's rotor (1e-6 kg·m²) the rotor/motor time constants
 micro- to milliseconds, a thousand times shorter than the step a vehicle needs (1e-2 s);
 explicit methods would need microsecond steps, and a fully implicit solver would need
 Newton iterations through the multibody. Here J̃ holds only the stiff parts — the body's
-field damping (constant), and per thruster the rotor speed / motor current 2×2 block with
-its exact couplings to the body twist (through the axial speed) and to the lagged supply
-voltage, and the command lag itself — so W⁻¹ is block triangular and cheap, and each
+linear damping (constant; with Fossen's quadratic damping, evaluated each step), and per
+thruster the rotor speed / motor current 2×2 block with its exact couplings to the body
+twist (through the axial speed) and to the lagged supply voltage, and the command lag
+itself — so W⁻¹ is block triangular and cheap, and each
 step costs two ABA calls. Every coupling *into* a stiff row is exact: that is what keeps
 second order when those rows are stiff (algebraic in the limit). (Advancing the linear
 command lag exactly instead, and feeding it to the motor rows as a known input through

@@ -1,0 +1,319 @@
+"""Fossen's hydrodynamics: hand-derived terms, their energy properties, and motions whose
+numbers follow from first principles (Fossen 2011, ch. 6; Kirchhoff's equations)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from builders import box_inertia, joint_xml, link_xml, write_vehicle
+
+from urblc.compile.fossen import FRD_TO_FLU, fossen_terms, twist_transform
+from urblc.compile.vehicle import compile_path
+from urblc.runtime.dynamics import System
+from urblc.runtime.fossen import FossenModel, coriolis
+from urblc.runtime.integrator import Stepper
+from urblc.schema.vehicle import Fossen
+
+RHO, G = 1000.0, 9.81
+
+
+def random_spd(rng: np.random.Generator) -> np.ndarray:
+    a = rng.normal(size=(6, 6))
+    return a @ a.T + 0.1 * np.eye(6)
+
+
+def body(tmp, mass, inertia, fossen, volume=None, cob=(0.0, 0.0, 0.0), water=None):
+    """One rigid link with Fossen terms; neutrally buoyant unless ``volume`` is given."""
+    urdf = (
+        '<robot name="one"><link name="base_link"/>'
+        + link_xml("body", mass, inertia)
+        + joint_xml("body_joint", "base_link", "body")
+        + "</robot>"
+    )
+    hydro = {"volume": mass / RHO if volume is None else volume, "center_of_buoyancy": list(cob)}
+    overlay = {
+        "water": water or {"density": RHO, "gravity": G},
+        "links": {"body": hydro},
+        "fossen": fossen,
+    }
+    return compile_path(write_vehicle(tmp, urdf, overlay, "one"))
+
+
+def fly(vehicle, twist, duration, h=0.005):
+    """Fixed ROS2 steps from the initial pose with an initial body twist; (times, qs, ys)."""
+    system = System(vehicle)
+    q, y = system.initial_state(np.zeros(3), np.zeros(3))
+    y[:6] = twist
+    stepper = Stepper(system, h)
+    u = np.zeros(system.n)
+    qs, ys = [q], [y]
+    for _ in range(round(duration / h)):
+        q, y = stepper.step(q, y, u)
+        qs.append(q)
+        ys.append(y)
+    return np.arange(len(qs)) * h, np.array(qs), np.array(ys)
+
+
+# --- the terms ---------------------------------------------------------------------------------
+def test_coriolis_does_no_work():
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        added, nu = random_spd(rng), rng.normal(size=6)
+        assert nu @ coriolis(added, nu) == pytest.approx(0.0, abs=1e-12 * np.abs(nu).max() ** 2)
+
+
+def test_coriolis_is_the_munk_moment_and_the_lift_of_a_turning_body():
+    """Diagonal M_A: moving with (U, 0, W) the fluid pitches the body by (m33 − m11) U W;
+    pitching at q while moving at U it pushes along z by m11 U q (both −C_A ν)."""
+    m = np.array([5.0, 12.0, 15.0, 0.1, 0.2, 0.3])
+    added = np.diag(m)
+    U, W, q = 0.8, 0.3, 0.5
+    np.testing.assert_allclose(
+        -coriolis(added, np.array([U, 0, W, 0, 0, 0])), [0, 0, 0, 0, (m[2] - m[0]) * U * W, 0]
+    )
+    np.testing.assert_allclose(
+        -coriolis(added, np.array([U, 0, 0, 0, q, 0])), [0, 0, m[0] * U * q, 0, 0, 0]
+    )
+
+
+def every_damping(bluerov2, bluerov2_fossen):
+    """(name, wrench(ν)) of the dissipative terms of every hydrodynamic model."""
+    fossen = FossenModel(bluerov2_fossen.fossen)
+    yield "field drag", lambda nu: -bluerov2.damping @ nu
+    yield "Fossen linear", lambda nu: -fossen.linear_damping @ nu
+    yield "Fossen quadratic", fossen.quadratic_wrench
+
+
+def test_every_damping_dissipates_energy(bluerov2, bluerov2_fossen):
+    rng = np.random.default_rng(5)
+    for name, wrench in every_damping(bluerov2, bluerov2_fossen):
+        for _ in range(100):
+            nu = rng.normal(size=6) * rng.choice([0.01, 1.0, 10.0])
+            assert nu @ wrench(nu) < 0, name
+
+
+def test_bundled_added_mass_is_symmetric_positive_definite(bluerov2_fossen):
+    added = bluerov2_fossen.fossen.added_mass
+    np.testing.assert_array_equal(added, added.T)
+    assert np.linalg.eigvalsh(added).min() > 0
+
+
+def test_bundled_set_is_wus_in_our_axes(bluerov2_fossen):
+    """Wu's (2018) diagonal SNAME set; moved from the CG (5.8 mm above the root) to the root."""
+    terms = bluerov2_fossen.fossen
+    H = twist_transform(terms.point)
+    at_cg = np.linalg.inv(H).T @ terms.added_mass @ np.linalg.inv(H)
+    np.testing.assert_allclose(at_cg, np.diag([5.5, 12.7, 14.6, 0.12, 0.12, 0.12]), atol=1e-12)
+    np.testing.assert_allclose(terms.quadratic_damping, [18.18, 21.66, 36.99, 1.55, 1.55, 1.55])
+    # e.g. surge at the root moves the CG too: a pitch rate q adds −z_cg·q to its surge
+    assert terms.added_mass[0, 4] == pytest.approx(5.5 * terms.point[2])
+
+
+def test_frd_matrices_become_flu():
+    """ν_frd = T ν_flu, T = diag(1, −1, −1, 1, −1, −1): couplings of a kept axis (x, roll)
+    with a flipped one (y, z, pitch, yaw) change sign; the diagonal does not."""
+    frd = np.eye(6) * 10.0
+    frd[0, 2] = frd[2, 0] = 1.0  # surge–heave (X_ẇ): z flips
+    frd[1, 2] = frd[2, 1] = 2.0  # sway–heave: both flip
+    frd[0, 3] = frd[3, 0] = 0.5  # surge–roll: both kept
+    spec = Fossen(frame="frd", added_mass=frd.tolist(), linear_damping=frd.tolist())
+    flu = fossen_terms(spec).added_mass
+    assert flu[0, 2] == -1.0 and flu[1, 2] == 2.0 and flu[0, 3] == 0.5
+    np.testing.assert_array_equal(np.diag(flu), np.diag(frd))
+    np.testing.assert_array_equal(fossen_terms(spec).linear_damping, flu)
+    # the same motion has the same energy in both descriptions
+    nu_flu = np.array([1.0, 0.2, -0.3, 0.1, 0.4, -0.2])
+    nu_frd = FRD_TO_FLU @ nu_flu
+    assert nu_flu @ flu @ nu_flu == pytest.approx(nu_frd @ frd @ nu_frd)
+
+
+def test_coefficients_at_a_point_keep_energy_and_dissipation():
+    rng = np.random.default_rng(8)
+    added, damping = random_spd(rng), random_spd(rng)
+    point = np.array([0.1, -0.05, 0.2])
+    terms = fossen_terms(
+        Fossen(
+            point=tuple(point),
+            added_mass=added.tolist(),
+            linear_damping=damping.tolist(),
+            quadratic_damping=(1.0, 2.0, 3.0, 0.1, 0.2, 0.3),
+        )
+    )
+    H = twist_transform(point)
+    nu = rng.normal(size=6)
+    at_point = H @ nu
+    np.testing.assert_allclose(at_point[:3], nu[:3] + np.cross(nu[3:], point))
+    assert nu @ terms.added_mass @ nu == pytest.approx(at_point @ added @ at_point)
+    assert nu @ terms.linear_damping @ nu == pytest.approx(at_point @ damping @ at_point)
+    quadratic = FossenModel(terms).quadratic_wrench(nu)
+    power = -np.array([1.0, 2.0, 3.0, 0.1, 0.2, 0.3]) @ (np.abs(at_point) * at_point**2)
+    assert nu @ quadratic == pytest.approx(power)
+
+
+# --- motions --------------------------------------------------------------------------------
+def test_added_mass_1000_times_the_body_is_stable_and_exact(tmp_path):
+    """A 0.1 kg body pushed up by 0.981 N with 100 kg of added mass in heave: z = F t²/(2 M).
+
+    Explicit added mass (from the last step's acceleration) diverges at M_A/m > 1; here it
+    is solved with this step's acceleration."""
+    mass, lift = 0.1, 0.981
+    vehicle = body(
+        tmp_path,
+        mass,
+        box_inertia(mass, 0.1, 0.1, 0.1),
+        {"added_mass": [0, 0, 100.0, 0, 0, 0]},
+        volume=(mass + lift / G) / RHO,
+    )
+    times, qs, ys = fly(vehicle, np.zeros(6), 2.0, h=0.05)
+    total = mass + 100.0
+    np.testing.assert_allclose(qs[:, 2], 0.5 * lift / total * times**2, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(ys[:, 2], lift / total * times, rtol=1e-9, atol=1e-12)
+
+
+def test_linear_damping_time_constant_includes_the_added_mass(tmp_path):
+    """w(t) = (F/d)(1 − e^(−t/τ)), τ = (m + m33)/d."""
+    mass, lift, m33, d = 2.0, 3.0, 6.0, 4.0
+    vehicle = body(
+        tmp_path,
+        mass,
+        box_inertia(mass, 0.2, 0.2, 0.2),
+        {"added_mass": [1, 1, m33, 0.1, 0.1, 0.1], "linear_damping": [d] * 6},
+        volume=(mass + lift / G) / RHO,
+    )
+    tau = (mass + m33) / d
+    times, _, ys = fly(vehicle, np.zeros(6), 3 * tau, h=0.01)
+    np.testing.assert_allclose(ys[:, 2], lift / d * (1 - np.exp(-times / tau)), atol=2e-5)
+
+
+def test_rising_body_reaches_the_quadratic_terminal_velocity(tmp_path):
+    """d_l w + d_q w² = F at terminal velocity (F = 9.81 N, d_l = 4, d_q = 20: 0.6075 m/s)."""
+    mass, lift, dl, dq = 5.0, 9.81, 4.0, 20.0
+    vehicle = body(
+        tmp_path,
+        mass,
+        box_inertia(mass, 0.3, 0.2, 0.2),
+        {
+            "added_mass": [3, 8, 10, 0.1, 0.1, 0.1],
+            "linear_damping": [dl] * 6,
+            "quadratic_damping": [dq] * 6,
+        },
+        volume=(mass + lift / G) / RHO,
+        cob=(0.0, 0.0, 0.02),
+    )
+    terminal = (-dl + math.sqrt(dl * dl + 4 * dq * lift)) / (2 * dq)
+    assert terminal == pytest.approx(0.6075, abs=1e-4)
+    _, _, ys = fly(vehicle, np.zeros(6), 20.0, h=0.02)
+    assert ys[-1, 2] == pytest.approx(terminal, rel=1e-6)
+
+
+def test_neutral_body_drifts_with_the_current_at_the_added_mass_time_constant(tmp_path):
+    """Started at rest in a 0.5 m/s current: u(t) = v_c (1 − e^(−t/τ)), τ = (m + m11)/d."""
+    mass, m11, d, vc = 1.0, 5.0, 4.0, 0.5
+    vehicle = body(
+        tmp_path,
+        mass,
+        box_inertia(mass, 0.1, 0.1, 0.1),
+        {"added_mass": [m11, 2, 3, 0.1, 0.1, 0.1], "linear_damping": [d] * 6},
+        water={"density": RHO, "gravity": G, "current": [vc, 0.0, 0.0]},
+    )
+    tau = (mass + m11) / d
+    times, _, ys = fly(vehicle, np.zeros(6), 3 * tau, h=0.01)
+    np.testing.assert_allclose(ys[:, 0], vc * (1 - np.exp(-times / tau)), atol=1e-6)
+    np.testing.assert_allclose(ys[:, 1:6], 0.0, atol=1e-9)
+
+
+def test_free_tumbling_body_keeps_kirchhoffs_impulse_and_energy(tmp_path):
+    """No damping, CB = CG, neutral: the world-frame impulse (linear and about the world
+    origin) of body plus fluid, R (M_RB + M_A) ν, and the energy ½ νᵀ(M_RB + M_A)ν are
+    constants of motion; a wrong sign or a missing term of C_A breaks the impulse."""
+    mass = 4.0
+    inertia = (0.05, 0.08, 0.11)
+    vehicle = body(
+        tmp_path,
+        mass,
+        inertia,
+        {"added_mass": [2.0, 6.0, 9.0, 0.02, 0.05, 0.03]},
+    )
+    M = np.diag([mass, mass, mass, *inertia]) + vehicle.fossen.added_mass
+    twist = np.array([0.4, -0.2, 0.3, 0.8, -0.5, 1.2])
+    import pinocchio as pin
+
+    drifts = []
+    for h in (0.002, 0.001):
+        _, qs, ys = fly(vehicle, twist, 4.0, h=h)
+        impulses, energies = [], []
+        for q, y in zip(qs, ys, strict=True):
+            R = pin.Quaternion(q[6], q[3], q[4], q[5]).toRotationMatrix()
+            p = M @ y[:6]
+            linear = R @ p[:3]
+            impulses.append(np.r_[linear, R @ p[3:] + np.cross(q[:3], linear)])
+            energies.append(0.5 * y[:6] @ M @ y[:6])
+        impulses = np.array(impulses)
+        drifts.append(np.ptp(impulses, axis=0).max() / np.abs(impulses[0]).max())
+        assert np.ptp(energies) < 1e-5 * energies[0]
+        assert np.ptp(qs[:, 3:7], axis=0).max() > 0.5  # it did tumble
+    # what is left is the integrator's second-order error: 4 times less per halved step
+    assert drifts[0] < 2e-5
+    assert 3.5 < drifts[0] / drifts[1] < 4.5
+
+
+MUNK = {"mass": 10.0, "iyy": 0.2, "bg": 0.02, "m11": 5.0, "m33": 15.0, "m55": 0.1}
+
+
+def pitch_stiffness(U: float) -> float:
+    """Net pitch stiffness [N·m/rad] at forward speed U: restoring m g BG less the Munk
+    moment (m33 − m11) U w with w = U θ (m + m11)/(m + m33) from the heave equation
+    (m + m33) ẇ = (m + m11) U q."""
+    p = MUNK
+    kappa = (p["mass"] + p["m11"]) / (p["mass"] + p["m33"])
+    return p["mass"] * G * p["bg"] - (p["m33"] - p["m11"]) * kappa * U * U
+
+
+@pytest.mark.parametrize("U", [0.4, 0.8])
+def test_munk_moment_sets_the_speed_above_which_pitch_diverges(tmp_path, U):
+    """Linearised pitch: (I_yy + m55) θ̈ = −k(U) θ. Below U* = 0.572 m/s it oscillates at
+    √(k/I'); above it a pitch kick grows as sinh(λ t), λ = √(−k/I')."""
+    p = MUNK
+    vehicle = body(
+        tmp_path,
+        p["mass"],
+        (0.15, p["iyy"], 0.25),
+        {"added_mass": [p["m11"], 12.0, p["m33"], 0.1, p["m55"], 0.1]},
+        cob=(0.0, 0.0, p["bg"]),
+    )
+    # U*: k(U*) = 0, with m g BG = 1.962 N·m/rad and (m33 − m11)(m + m11)/(m + m33) = 6 kg
+    assert math.sqrt(1.962 / 6.0) == pytest.approx(0.572, abs=1e-3)
+    assert pitch_stiffness(math.sqrt(1.962 / 6.0)) == pytest.approx(0.0, abs=1e-9)
+    kick = 1e-4  # [rad/s] initial pitch rate
+    times, qs, ys = fly(vehicle, np.array([U, 0, 0, 0, kick, 0]), 2.0, h=0.002)
+    theta = np.array([2 * math.asin(q[4]) for q in qs])  # pitch about y (no roll, no yaw)
+    k, inertia = pitch_stiffness(U), p["iyy"] + p["m55"]
+    if k > 0:
+        omega = math.sqrt(k / inertia)
+        expected = kick / omega * np.sin(omega * times)
+    else:
+        lam = math.sqrt(-k / inertia)
+        expected = kick / lam * np.sinh(lam * times)
+    np.testing.assert_allclose(theta, expected, atol=0.01 * np.abs(expected).max())
+    assert ys[-1, 0] == pytest.approx(U, rel=1e-3)  # the surge is (to first order) kept
+
+
+def test_without_coriolis_there_is_no_munk_moment(tmp_path):
+    p = MUNK
+    vehicle = body(
+        tmp_path,
+        p["mass"],
+        (0.15, p["iyy"], 0.25),
+        {
+            "added_mass": [p["m11"], 12.0, p["m33"], 0.1, p["m55"], 0.1],
+            "coriolis": False,
+        },
+        cob=(0.0, 0.0, p["bg"]),
+    )
+    kick, U = 1e-4, 0.8
+    times, qs, _ = fly(vehicle, np.array([U, 0, 0, 0, kick, 0]), 2.0, h=0.002)
+    theta = np.array([2 * math.asin(q[4]) for q in qs])
+    omega = math.sqrt(p["mass"] * G * p["bg"] / (p["iyy"] + p["m55"]))
+    np.testing.assert_allclose(theta, kick / omega * np.sin(omega * times), atol=2e-7)
