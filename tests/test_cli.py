@@ -222,6 +222,48 @@ def test_build_default_output_is_name_in_cwd(tmp_path: Path) -> None:
         assert result.stdout.splitlines()[-1] == "wrote bluerov2.urblc"
 
 
+def test_build_lumped_then_fly_it(out: Path) -> None:
+    """`build --lumped`: one body; its artifact flies the same rows as the multibody one."""
+    full, lumped = out / "full.urblc", out / "lumped.urblc"
+    ok(invoke("build", VEHICLE, "-o", full))
+    result = ok(invoke("build", VEHICLE, "--lumped", "-o", lumped))
+    assert "lumped: 28 links and 6 rotors in one rigid body" in result.stdout
+    assert json.loads(ok(invoke("build", VEHICLE, "--lumped", "--json", "--no-artifact")).stdout)[
+        "lumped"
+    ]
+    csv = {}
+    for name, artifact in (("full", full), ("lumped", lumped)):
+        target = out / f"{name}.csv"
+        ok(
+            invoke(
+                "run", "--vehicle", artifact, "--profile", "yaw", "--duration", "5", "-o", target
+            )
+        )
+        csv[name] = np.genfromtxt(target, delimiter=",", skip_header=1)
+    np.testing.assert_allclose(csv["lumped"], csv["full"], atol=1e-8)
+
+
+def test_bundled_variant_by_name(out: Path) -> None:
+    result = ok(invoke("build", "bluerov2/fossen", "--no-artifact"))
+    assert result.stdout.startswith("bluerov2-fossen: ")
+    assert "added mass (Fossen) diag (5.5, 12.7, 14.6, 0.12, 0.12, 0.12) kg, kg·m²" in result.stdout
+    target = out / "fossen.csv"
+    ok(
+        invoke(
+            "run",
+            "--vehicle",
+            "bluerov2/fossen",
+            "--profile",
+            "yaw",
+            "--duration",
+            "2",
+            "-o",
+            target,
+        )
+    )
+    assert target.exists()
+
+
 # --- profiles ------------------------------------------------------------------------------------
 
 

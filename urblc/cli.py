@@ -61,7 +61,15 @@ def main() -> None:
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
 @click.option("--no-artifact", is_flag=True, help="Only validate and print the summary.")
-def build(vehicle: Path | None, output: Path | None, as_json: bool, no_artifact: bool) -> None:
+@click.option(
+    "--lumped",
+    is_flag=True,
+    help="Merge the rotors into the body too: one rigid body, rotor spins as states, "
+    "dynamics in closed form (the paper's 5.2.2; same trajectories).",
+)
+def build(
+    vehicle: Path | None, output: Path | None, as_json: bool, no_artifact: bool, lumped: bool
+) -> None:
     """Validate and compile VEHICLE (an overlay YAML or a bundled name; default: bluerov2).
 
     Prints mass, displaced volume, net buoyancy, centres of gravity and buoyancy, the
@@ -73,6 +81,10 @@ def build(vehicle: Path | None, output: Path | None, as_json: bool, no_artifact:
     from urblc.resolve import vehicle_file
 
     compiled = compile_path(vehicle_file(vehicle))
+    if lumped:
+        from urblc.compile.lumped import lump
+
+        compiled = lump(compiled)
     target = None
     if not no_artifact:
         from urblc.compile.artifact import save

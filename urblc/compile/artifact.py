@@ -17,12 +17,13 @@ import numpy as np
 from urblc.atomic import atomic_write
 from urblc.compile.fossen import FossenTerms
 from urblc.compile.hydro import LinkField
+from urblc.compile.lumped import LumpedBody
 from urblc.compile.thrusters import ThrusterParams
 from urblc.compile.vehicle import CompiledVehicle
 from urblc.errors import ArtifactError
 
 FORMAT = "urblc-artifact"
-VERSION = 3  # 2: water current and surface, drag tensors; 3: Fossen terms
+VERSION = 3  # 2: water current and surface, drag tensors; 3: Fossen terms, lumped bodies
 
 
 def save(vehicle: CompiledVehicle, path: Path) -> None:
@@ -39,6 +40,7 @@ def save(vehicle: CompiledVehicle, path: Path) -> None:
         "profiles_dir": vehicle.profiles_dir,
         "surface": vehicle.surface,
         "fossen": None if vehicle.fossen is None else {"coriolis": vehicle.fossen.coriolis},
+        "lumped": vehicle.lumped is not None,
         "joystick": vehicle.joystick,
         "scalars": {
             "fluid_density": vehicle.fluid_density,
@@ -81,6 +83,9 @@ def save(vehicle: CompiledVehicle, path: Path) -> None:
     if vehicle.fossen is not None:
         for name in FOSSEN_SHAPES:
             arrays[f"fossen_{name}"] = getattr(vehicle.fossen, name)
+    if vehicle.lumped is not None:
+        arrays["lumped_mass_matrix"] = vehicle.lumped.mass_matrix
+        arrays["lumped_gravity"] = vehicle.lumped.gravity
     with atomic_write(path, "wb") as out:
         np.savez(out, **cast(dict[str, Any], arrays))
 
@@ -116,6 +121,10 @@ def _check_arrays(arrays: dict[str, np.ndarray], header: dict) -> None:
         raise ValueError(f"header fossen is {fossen!r}, expected null or {{'coriolis': bool}}")
     if fossen is not None:
         shapes.update({f"fossen_{name}": shape for name, shape in FOSSEN_SHAPES.items()})
+    if not isinstance(header["lumped"], bool):
+        raise ValueError(f"header lumped is {header['lumped']!r}, expected true or false")
+    if header["lumped"]:
+        shapes.update({"lumped_mass_matrix": (6 + n, 6 + n), "lumped_gravity": (6, 3)})
     current = arrays["current"]
     if not (current.shape == (3,) or (current.ndim == 2 and current.shape[1] == 4)):
         raise ValueError(f"current has shape {current.shape}, expected (3,) or (m, 4)")
@@ -198,6 +207,11 @@ def load(path: Path) -> CompiledVehicle:
             if header["fossen"] is not None
             else None
         )
+        lumped = (
+            LumpedBody(arrays["lumped_mass_matrix"], arrays["lumped_gravity"])
+            if header["lumped"]
+            else None
+        )
         return CompiledVehicle(
             name=header["name"],
             description=header["description"],
@@ -227,6 +241,7 @@ def load(path: Path) -> CompiledVehicle:
             profiles_dir=header["profiles_dir"],
             joystick=joystick,
             fossen=fossen,
+            lumped=lumped,
         )
     except ArtifactError:
         raise

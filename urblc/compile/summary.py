@@ -74,8 +74,9 @@ def summary(vehicle: CompiledVehicle) -> dict[str, Any]:
         "source": vehicle.source,
         "links": len(vehicle.links) + len(vehicle.unmodelled_links),
         "rotor_joints": len(vehicle.thruster_names),
-        "nq": int(vehicle.model.nq),
-        "nv": int(vehicle.model.nv),
+        "lumped": vehicle.lumped is not None,
+        "nq": 7 + len(vehicle.thruster_names),
+        "nv": 6 + len(vehicle.thruster_names),
         "mass_kg": vehicle.mass,
         "displaced_volume_m3": vehicle.volume,
         "displaced_water_kg": water_mass,
@@ -113,7 +114,10 @@ def format_summary(vehicle: CompiledVehicle) -> str:
         f"{s['name']}: {s['description']}" if s["description"] else s["name"],
         f"  source              {s['source']}",
         f"  model               {s['links']} links on the root body, {s['rotor_joints']} rotor "
-        f"joints (nq {s['nq']}, nv {s['nv']})",
+        f"joints (nq {s['nq']}, nv {s['nv']})"
+        if not s["lumped"]
+        else f"  model               lumped: {s['links']} links and {s['rotor_joints']} rotors "
+        f"in one rigid body, rotor spins as states (nq {s['nq']}, nv {s['nv']})",
         f"  mass                {s['mass_kg']:.4f} kg",
         f"  displaced volume    {s['displaced_volume_m3']:.6f} m³ "
         f"({s['displaced_water_kg']:.4f} kg of water at {vehicle.fluid_density:g} kg/m³)",

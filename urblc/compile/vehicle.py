@@ -16,6 +16,7 @@ import numpy as np
 
 from urblc.compile.fossen import FossenTerms, fossen_terms
 from urblc.compile.hydro import LinkField, buoyancy_matrix, centre_of_buoyancy, damping_matrix
+from urblc.compile.lumped import LumpedBody
 from urblc.compile.thrusters import Allocation, ThrusterParams, allocation
 
 if TYPE_CHECKING:  # the schema (pydantic models) is not needed to run an artifact
@@ -56,6 +57,9 @@ class CompiledVehicle:
     # ``urblc.runtime.joystick.JoystickMap`` reads
     joystick: dict[str, Any]
     fossen: FossenTerms | None = None  # added mass, Coriolis, damping (None: field only)
+    # one rigid body with rotor spins as states (``urblc.compile.lumped``); None: the
+    # multibody model (root + one revolute joint per rotor)
+    lumped: LumpedBody | None = None
     allocation: Allocation = field(init=False)
 
     def __post_init__(self) -> None:

@@ -66,22 +66,33 @@ class System:
         )
         n = self.prop.n
         self.n = n
-        self.nq = self.model.nq
-        self.nv = self.model.nv
-        if self.nv != 6 + n:
+        self.lumped = vehicle.lumped
+        self.nq = 7 + n  # position, quaternion, rotor angles (in the model or not)
+        self.nv = 6 + n
+        if self.model.nv != (6 if self.lumped is not None else 6 + n):
             raise ValueError("model must be a free-flyer with one rotor joint per thruster")
         self.ny = self.nv + 2 * n
         self.tau = np.zeros(self.nv)
         # M: the rigid mass matrix, constant in body axes (rigid vehicle, axisymmetric rotors)
-        M = pin.crba(self.model, self.data, pin.neutral(self.model))
-        M = np.triu(M) + np.triu(M, 1).T  # CRBA fills the upper triangle
+        if self.lumped is not None:
+            M = self.lumped.mass_matrix
+        else:
+            M = pin.crba(self.model, self.data, pin.neutral(self.model))
+            M = np.triu(M) + np.triu(M, 1).T  # CRBA fills the upper triangle
         self.mass_map = None
         self.body_mass = M[:6, :6].copy()  # with the added mass, if any
+        total = M.copy()
         if self.fossen is not None and self.fossen.has_added_mass:
-            from urblc.runtime.fossen import MassMap
-
-            self.mass_map = MassMap(M, self.fossen.added_mass)
             self.body_mass += self.fossen.added_mass
+            total[:6, :6] += self.fossen.added_mass
+            if self.lumped is None:
+                from urblc.runtime.fossen import MassMap
+
+                self.mass_map = MassMap(M, self.fossen.added_mass)
+        if self.lumped is not None:  # the closed form of urblc.compile.lumped
+            self.momentum = M[:6].copy()  # p = M[:6] v
+            self.inverse_mass = np.linalg.inv(total)
+            self.gravity = self.lumped.gravity
         # ν̇ ≈ −(M + M_A)⁻¹ D ν: the constant, linear body damping
         self.body_jacobian = -np.linalg.solve(
             self.body_mass, sum((f.damping for f in self.forces), np.zeros((6, 6)))
@@ -91,7 +102,8 @@ class System:
     def initial_state(self, position, rpy) -> tuple[np.ndarray, np.ndarray]:
         """At rest at ``position`` [m] with attitude ``rpy`` [rad], thrusters off."""
         pin = self.pin
-        q = pin.neutral(self.model)
+        q = np.zeros(self.nq)
+        q[:7] = pin.neutral(self.model)[:7]
         q[:3] = position
         quat = pin.Quaternion(pin.rpy.rpyToMatrix(np.asarray(rpy, dtype=float)))
         q[3:7] = quat.coeffs()
@@ -141,14 +153,43 @@ class System:
             wrench = wrench + self.surface.wrench(q[2], up)
         if self.fossen is not None:
             wrench = wrench + self.fossen.wrench(rel, self.flow_in_body(q))
+        if self.lumped is not None:  # the multibody's gravity, folded like buoyancy
+            wrench = wrench + self.gravity @ up
         tau[:6] = wrench
         tau[6:] = p.dir * (p.k * cur - p.d * s + load)
         out = np.empty(self.ny)
-        out[:nv] = self.pin.aba(self.model, self.data, q, v, tau)
-        if self.mass_map is not None:
-            out[:nv] = self.mass_map(out[:nv])
+        out[:nv] = self.accelerations(q, v, tau)
         out[nv : nv + n] = (volt - p.R * cur - p.k * s) / p.L
         out[nv + n :] = (u * p.vsup - volt) / p.lag
+        return out
+
+    def accelerations(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """v̇ for generalised forces tau (gravity included by ABA; lumped: already in tau)."""
+        if self.lumped is not None:
+            p = self.momentum @ v
+            px, py, pz, ax, ay, az = p.tolist()
+            vx, vy, vz, wx, wy, wz = v[:6].tolist()
+            bias = (  # ν ×* p = [ω × p_1 ; ω × p_2 + v × p_1]
+                wy * pz - wz * py,
+                wz * px - wx * pz,
+                wx * py - wy * px,
+                wy * az - wz * ay + vy * pz - vz * py,
+                wz * ax - wx * az + vz * px - vx * pz,
+                wx * ay - wy * ax + vx * py - vy * px,
+            )
+            rhs = tau.copy()
+            rhs[:6] -= bias
+            return self.inverse_mass @ rhs
+        acc = self.pin.aba(self.model, self.data, q, v, tau)
+        return acc if self.mass_map is None else self.mass_map(acc)
+
+    def integrate(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """The configuration q ⊕ dq: SE(3) exponential for the root, plain rotor angles."""
+        if self.lumped is None:
+            return self.pin.integrate(self.model, q, dq)
+        out = np.empty(self.nq)
+        out[:7] = self.pin.integrate(self.model, q[:7], dq[:6])
+        out[7:] = q[7:] + dq[6:]
         return out
 
     def body_jacobian_at(self, q: np.ndarray, nu: np.ndarray) -> np.ndarray:

@@ -83,7 +83,7 @@ class Stepper:
         flow = slice(ny + 3, ny + 6)  # the water's velocity in the body frame
         target = np.arange(ny + 6, ny + 6 + n)
         L[:6, :6] = -D
-        L[:6, e] = K
+        L[:6, e] = K if system.lumped is None else K + system.gravity  # lumped: weight too
         L[:6, w] = -p.Bt[:, n:] * p.kloss  # −k_loss s, as a couple on the root
         L[6 + rows, i] = p.dir * p.k
         L[6 + rows, w] = -(p.d + p.kloss)
@@ -180,9 +180,7 @@ class Stepper:
             rel = y[:6].copy()
             rel[:3] -= flow
             tau[:6] += sysm.fossen.wrench(rel, flow)
-        acc = sysm.pin.aba(sysm.model, sysm.data, q, y[:nv], tau)
-        if sysm.mass_map is not None:
-            acc = sysm.mass_map(acc)
+        acc = sysm.accelerations(q, y[:nv], tau)
         return np.concatenate((acc, lin[self.r_rates])), lin[self.r_va], lin[self.r_slip]
 
     def step(
@@ -202,8 +200,7 @@ class Stepper:
         ``integrate(q_n, tangent)``; ``integrate(q_n, θ·tangent)`` is the path between.
         """
         nv, ns = self.nv, self.ns
-        integrate = self.system.pin.integrate
-        model = self.system.model
+        integrate = self.system.integrate
         (winv, one_a0, a1, one_b, cj, cl, cjcl, cw0, gh_l, vfac) = self._coefficients(h)
         target = u * self.vsup
         f0, va, slip = self.rhs(q, y, target)
@@ -228,12 +225,12 @@ class Stepper:
 
         k1 = solve(f0)
         y1 = y + h * k1
-        q1 = integrate(model, q, h * y[:nv])
+        q1 = integrate(q, h * y[:nv])
         f1 = self.rhs(q1, y1, target)[0]
         f1 -= 2.0 * k1
         k2 = solve(f1)
         tangent = (0.5 * h) * (y[:nv] + y1[:nv])
-        q_next = integrate(model, q, tangent)
+        q_next = integrate(q, tangent)
         y_next = y + h * (1.5 * k1 + 0.5 * k2)
         if not estimate:
             return q_next, y_next, 0.0, tangent

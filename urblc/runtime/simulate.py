@@ -115,8 +115,7 @@ class _Integrator:
     def advance(self, q, y, u, t0: float, t1: float, outputs: list[float], emit):
         """Integrate from t0 to t1 with u held; call ``emit(t, q, y)`` at each output time."""
         step = self.stepper.step_with_error
-        integrate = self.system.pin.integrate
-        model = self.system.model
+        integrate = self.system.integrate
         t = t0
         pending = list(outputs)
         while t1 - t > 1e-12 * max(1.0, t1):
@@ -139,7 +138,7 @@ class _Integrator:
                     emit(tau, q1, y1)
                 else:
                     theta = (tau - t) / h
-                    emit(tau, integrate(model, q, theta * tangent), y + theta * (y1 - y))
+                    emit(tau, integrate(q, theta * tangent), y + theta * (y1 - y))
             q, y, t = q1, y1, t_next
             self.steps += 1
             if self.adaptive and err < 0.2 and not last and self.h * 2 <= self.h_max * (1 + 1e-9):
