@@ -17,10 +17,39 @@ WATERS = {
 }
 
 
-@pytest.mark.parametrize("water", list(WATERS))
-def test_fused_rhs_matches_the_plain_equations(bluerov2, water):
+def with_new_thruster_terms(vehicle):
+    """k_q > 0, reverse ≠ 1 and a dead band on t1-t4; t5 and t6 table thrusters."""
+    from urblc.compile.thrusters import ThrusterTable
+
+    p = vehicle.thrusters
+    table = np.array([False, False, False, False, True, True])
+    inert = {"resistance": 0.0, "constant": 0.0, "k_m": 0.0, "k_loss": 0.0, "damping": 0.0}
+    changes = {key: np.where(table, value, getattr(p, key)) for key, value in inert.items()}
+    changes["inductance"] = np.where(table, 1.0, p.inductance)
+    changes["k_q"] = np.where(table, 0.0, 4e-6)
+    changes["reverse"] = np.full(6, 0.78)
+    changes["dead_band"] = np.full(6, 0.05)
+    command = np.array([-1.0, -0.1, 0.1, 1.0])
+    tables = tuple(
+        ThrusterTable(command, np.array([-30.0, -1.0, 1.5, 40.0]), np.array([0.2, 0, 0, -0.3]))
+        if is_table
+        else None
+        for is_table in table
+    )
+    thrusters = dataclasses.replace(p, **changes, tables=tables)
+    return dataclasses.replace(vehicle, thrusters=thrusters)
+
+
+CASES = [(water, False) for water in WATERS] + [("deep still water", True), ("a current", True)]
+
+
+@pytest.mark.parametrize(("water", "new_terms"), CASES)
+def test_fused_rhs_matches_the_plain_equations(bluerov2, water, new_terms):
     """On random states (depths within the surface's reach, all attitudes, any command)."""
     vehicle = dataclasses.replace(bluerov2, **WATERS[water])
+    if new_terms:
+        vehicle = with_new_thruster_terms(vehicle)
+        assert vehicle.thrusters.is_table.tolist() == [False] * 4 + [True] * 2
     system = System(vehicle)
     stepper = Stepper(system, 0.02)
     rng = np.random.default_rng(7)
@@ -30,7 +59,7 @@ def test_fused_rhs_matches_the_plain_equations(bluerov2, water):
         q, _ = system.initial_state(position, rng.uniform(-1, 1, size=3))
         y = rng.normal(size=system.ny) * scale
         u = rng.uniform(-1, 1, size=6)
-        fused = stepper.rhs(q, y, u * vehicle.thrusters.voltage)[0]
+        fused = stepper.rhs(q, y, system.prop.target(u))[0]
         plain = system.rhs(q, y, u)
         np.testing.assert_allclose(fused, plain, rtol=1e-12, atol=1e-9 * np.abs(plain).max())
 

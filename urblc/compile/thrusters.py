@@ -1,29 +1,49 @@
-"""Thruster geometry, steady-state bollard curves and the thrust allocation (paper 2.3, 3.3).
+"""Thruster geometry, the ESC map, steady-state bollard curves and the allocation (2.3, 3.3).
 
 Signs: each thruster has a thrust axis n (positive command pushes along +n) and a
 handedness ``direction`` (b_dir). With s = direction · ω (ω the rotor joint speed about n),
 the motor and propeller equations are the same for both handednesses:
 
+    V_target = esc_voltage(u)                                   ESC: dead band δ, gain g
     L di/dt = V − R i − k s
     J ds/dt = k i − d s + τ_load(s, v_a)
-    F = k_m |s| (k_r s − v_a)                                   (eq. 8)
-    τ_load = −k_m v_a (k_r s − v_a) / η − k_loss s              (eq. 10, efficiency as in URBL)
+    F = ρ(s) k_m |s| (k_r s − v_a)                              (eq. 8)
+    τ_load = −ρ(s) k_m v_a (k_r s − v_a) / η − k_loss s − k_q s|s|   (eq. 10 + ω|ω| torque)
 
-v_a is the housing's velocity through the water along n. The load torque acts on the rotor
-from the water; its reaction reaches the vehicle through the motor, so at steady state the
-vehicle feels −direction · k_loss s about n (the propeller's reaction torque).
+ρ(s) is 1 for s ≥ 0 and the ``reverse`` factor for s < 0 (a propeller pushes less astern).
+With k_q = 0, ρ = 1, δ = 0 and g = 1 this is exactly the paper's model. v_a is the
+housing's velocity through the water along n. The load torque acts on the rotor from the
+water; its reaction reaches the vehicle through the motor, so at steady bollard the vehicle
+feels −direction · (k_loss s + k_q s|s|) about n (the propeller's reaction torque).
+
+A *table* thruster (``ThrusterParams.tables``) has no motor or rotor dynamics: its thrust
+is the table interpolated at the lagged command V/V_supply (rotor speed and current stay 0).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 
 @dataclass(frozen=True)
+class ThrusterTable:
+    """Steady thrust (and optionally reaction torque) against command, from data."""
+
+    command: np.ndarray  # [1] u ∈ [−1, 1], strictly increasing
+    thrust: np.ndarray  # [N] along the thrust axis
+    torque: np.ndarray  # [N·m] on the vehicle about the thrust axis (zeros: none)
+
+
+@dataclass(frozen=True)
 class ThrusterParams:
-    """Per-thruster constants as arrays of length n (SI units, see the overlay schema)."""
+    """Per-thruster constants as arrays of length n (SI units, see the overlay schema).
+
+    ``tables`` is empty (all propeller thrusters) or holds, per thruster, its
+    ``ThrusterTable`` (table model) or None (propeller model). A table thruster's motor and
+    propeller constants are inert: k = k_m = k_loss = k_q = d = R = 0.
+    """
 
     resistance: np.ndarray
     inductance: np.ndarray
@@ -37,6 +57,11 @@ class ThrusterParams:
     voltage: np.ndarray
     lag: np.ndarray
     direction: np.ndarray
+    k_q: np.ndarray
+    reverse: np.ndarray
+    dead_band: np.ndarray
+    gain: np.ndarray
+    tables: tuple[ThrusterTable | None, ...] = field(default=())
 
     FIELDS = (
         "resistance",
@@ -51,21 +76,96 @@ class ThrusterParams:
         "voltage",
         "lag",
         "direction",
+        "k_q",
+        "reverse",
+        "dead_band",
+        "gain",
     )
+
+    @property
+    def is_table(self) -> np.ndarray:
+        """Boolean mask of the table thrusters."""
+        n = len(self.direction)
+        return np.array([bool(self.tables) and self.tables[j] is not None for j in range(n)])
+
+
+def esc_voltage(params: ThrusterParams, u: np.ndarray) -> np.ndarray:
+    """The ESC's voltage target for commands u ∈ [−1, 1] [V].
+
+    V_target = V_s · g · sign(u) · max(0, |u| − δ) / (1 − δ): zero inside the dead band δ,
+    linear outside it, g · V_s at full command. The only command → voltage map: the plain
+    derivative, the integrator and the steady curves all use it. With δ = 0 and g = 1 it is
+    the paper's u · V_s, bit for bit.
+    """
+    u = np.asarray(u, dtype=float)
+    band = params.dead_band
+    if not np.any(band):
+        return u * (params.gain * params.voltage)
+    duty = np.sign(u) * np.maximum(0.0, np.abs(u) - band) / (1.0 - band)
+    return duty * (params.gain * params.voltage)
+
+
+def table_thrust(params: ThrusterParams, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Thrust [N] and reaction torque [N·m] of the table thrusters at lagged commands x.
+
+    x = V / V_supply per thruster (last axis); propeller thrusters get 0 here.
+    """
+    x = np.asarray(x, dtype=float)
+    thrust = np.zeros_like(x)
+    torque = np.zeros_like(x)
+    for j, table in enumerate(params.tables):
+        if table is not None:
+            thrust[..., j] = np.interp(x[..., j], table.command, table.thrust)
+            torque[..., j] = np.interp(x[..., j], table.command, table.torque)
+    return thrust, torque
+
+
+def rotor_speed_at_bollard(params: ThrusterParams, volt: np.ndarray) -> np.ndarray:
+    """Steady s [rad/s] at zero axial speed for motor voltages ``volt`` [V].
+
+    R i + k s = V and k i = c s + k_q s|s| (c = d + k_loss) give
+    (k_q R/k) s|s| + (R c/k + k) s = V, solved in the cancellation-free form
+    s = 2 V k / (R c + k² + √((R c + k²)² + 4 k_q R k |V|)), which for k_q = 0 is the
+    paper's V k / (R c + k²) exactly.
+    """
+    c = params.damping + params.k_loss
+    b = params.resistance * c + params.constant**2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        root = np.sqrt(b * b + 4.0 * params.k_q * params.resistance * params.constant * np.abs(volt))
+        s = 2.0 * volt * params.constant / (b + root)
+    return np.where(params.is_table, 0.0, s)
 
 
 def steady_bollard(params: ThrusterParams, u: np.ndarray) -> dict[str, np.ndarray]:
     """Steady state at zero axial speed for commands u (broadcast over thrusters).
 
-    With v_a = 0 the motor/rotor equations are linear: R i + k s = V and k i = (d + k_loss) s.
+    Keys: ``speed`` s [rad/s], ``current`` motor current [A], ``supply_current`` the
+    battery's current (V/V_s)·i [A] (an ideal ESC), ``voltage`` the motor voltage [V],
+    ``thrust`` [N] and ``reaction_torque`` on the vehicle about n [N·m].
     """
+    volt = esc_voltage(params, u)
+    s = rotor_speed_at_bollard(params, volt)
+    table = params.is_table
     c = params.damping + params.k_loss
-    volt = u * params.voltage
-    s = volt * params.constant / (params.resistance * c + params.constant**2)
-    current = c * s / params.constant
-    thrust = params.k_m * np.abs(s) * params.k_r * s
-    torque = -params.direction * params.k_loss * s  # on the vehicle, about n
-    return {"speed": s, "current": current, "thrust": thrust, "reaction_torque": torque}
+    spin = params.k_q * s * np.abs(s)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        current = np.where(table, 0.0, (c * s + spin) / params.constant)
+    supply_current = volt / params.voltage * current
+    rho = np.where(s < 0, params.reverse, 1.0)
+    thrust = rho * params.k_m * np.abs(s) * params.k_r * s
+    torque = -params.direction * (params.k_loss * s + spin)  # on the vehicle, about n
+    if table.any():
+        f, t = table_thrust(params, np.broadcast_to(volt / params.voltage, thrust.shape))
+        thrust = np.where(table, f, thrust)
+        torque = np.where(table, t, torque)
+    return {
+        "speed": s,
+        "current": current,
+        "supply_current": supply_current,
+        "voltage": volt,
+        "thrust": thrust,
+        "reaction_torque": torque,
+    }
 
 
 @dataclass(frozen=True)
@@ -97,16 +197,22 @@ class Allocation:
         """Command u per thruster giving ``thrust`` [N] at steady bollard (monotone curve).
 
         Interpolated in sign(F)·√|F|, in which a propeller's F ∝ u|u| is a straight line
-        (exact for the paper's model, smooth for others).
+        (exact for the paper's model, smooth for others). Zero thrust is u = 0; a forward
+        (reverse) thrust is looked up on the curve from the dead band's edge on, so a small
+        thrust is not lost inside the dead band.
         """
         root = np.sign(self.curve_thrust) * np.sqrt(np.abs(self.curve_thrust))
         wanted = np.atleast_1d(thrust)
-        return np.array(
-            [
-                np.interp(np.sign(f) * np.sqrt(abs(f)), root[:, j], self.curve_u)
-                for j, f in enumerate(wanted)
-            ]
-        )
+        out = np.zeros(len(wanted))
+        for j, f in enumerate(wanted):
+            col = np.maximum.accumulate(root[:, j])  # monotone, whatever a data table does
+            if f > 0 and col[-1] > 0:
+                first = max(int(np.argmax(col > 0)) - 1, 0)
+                out[j] = np.interp(np.sqrt(f), col[first:], self.curve_u[first:])
+            elif f < 0 and col[0] < 0:
+                last = int(np.flatnonzero(col < 0)[-1]) + 2
+                out[j] = np.interp(-np.sqrt(-f), col[:last], self.curve_u[:last])
+        return out
 
     def demand_to_command(self, demand: np.ndarray) -> np.ndarray:
         """Normalised 6-DOF demand -> commands u, saturated keeping the wrench direction."""
@@ -130,7 +236,11 @@ def allocation(
 ) -> Allocation:
     """Build B (section 3.3 / Figure 12) with thrust in newtons as the input."""
     n = len(params.direction)
-    curve_u = np.linspace(-1.0, 1.0, 201)
+    # the curve's commands: a regular grid plus each dead band's edges and table points,
+    # so that the piecewise-linear curve has the exact corners
+    extra = [params.dead_band, -params.dead_band]
+    extra += [t.command for t in params.tables if t is not None]
+    curve_u = np.unique(np.clip(np.concatenate([np.linspace(-1.0, 1.0, 201), *extra]), -1, 1))
     curve = np.array([steady_bollard(params, np.full(n, u))["thrust"] for u in curve_u])
     rated = steady_bollard(params, np.ones(n))
     with np.errstate(divide="ignore", invalid="ignore"):

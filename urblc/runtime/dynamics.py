@@ -113,11 +113,12 @@ class System:
         up = self.up_in_body(q)
         rel = self.relative_twist(q, nu)  # drag and propellers see the water's flow
         va = p.G @ rel
-        slip = p.kr * s - va
-        thrust = p.km * np.abs(s) * slip
-        load = -p.km_eta * va * slip - p.kloss * s
+        thrust = p.thrust(s, va, volt)
+        load = p.load_torque(s, va)
         tau = self.tau
         wrench = p.Bt @ np.concatenate((thrust, p.dir * load))
+        if p.has_table:  # a table's reaction torque, about each axis
+            wrench = wrench + p.Bt[:, n:] @ p.table_torque(volt)
         for force in self.forces:
             wrench = wrench + force.wrench(rel, up, t)
         if self.surface is not None:
@@ -126,20 +127,22 @@ class System:
         tau[6:] = p.dir * (p.k * cur - p.d * s + load)
         out = np.empty(self.ny)
         out[:nv] = self.pin.aba(self.model, self.data, q, v, tau)
-        out[nv : nv + n] = (volt - p.R * cur - p.k * s) / p.L
-        out[nv + n :] = (u * p.vsup - volt) / p.lag
+        out[nv : nv + n] = (volt - p.R * cur - p.k * s) * p.inv_L
+        out[nv + n :] = (p.target(u) - volt) / p.lag
         return out
 
     # --- outputs --------------------------------------------------------------------------
     def thruster_outputs(self, q: np.ndarray, y: np.ndarray) -> dict[str, np.ndarray]:
-        """Rotor speed ω [rad/s], thrust [N], current [A], voltage [V] per thruster."""
+        """Rotor speed ω [rad/s], thrust [N], motor and supply current [A], voltage [V]."""
         p = self.prop
         nv, n = self.nv, self.n
         s = p.dir * y[6:nv]
         va = p.G @ self.relative_twist(q, y[:6])
+        volt = y[nv + n :]
         return {
             "speed": y[6:nv].copy(),
-            "thrust": p.thrust(s, va),
+            "thrust": p.thrust(s, va, volt),
             "current": y[nv : nv + n].copy(),
-            "voltage": y[nv + n :].copy(),
+            "supply_current": p.supply_current(volt, y[nv : nv + n]),
+            "voltage": volt.copy(),
         }

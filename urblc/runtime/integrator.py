@@ -86,9 +86,9 @@ class Stepper:
         L[:6, w] = -p.Bt[:, n:] * p.kloss  # −k_loss s, as a couple on the root
         L[6 + rows, i] = p.dir * p.k
         L[6 + rows, w] = -(p.d + p.kloss)
-        L[nv + rows, V] = 1.0 / p.L
-        L[nv + rows, i] = -p.R / p.L
-        L[nv + rows, w] = -p.k * p.dir / p.L
+        L[nv + rows, V] = p.inv_L
+        L[nv + rows, i] = -p.R * p.inv_L
+        L[nv + rows, w] = -p.k * p.dir * p.inv_L
         L[nv + n + rows, target] = 1.0 / p.lag
         L[nv + n + rows, V] = -1.0 / p.lag
         L[nv + 2 * n + rows, w] = p.km
@@ -112,7 +112,9 @@ class Stepper:
         self.ny = ny
         self.tn = np.zeros(2 * n)
         self.G = p.G
-        self.vsup = p.vsup
+        self.prop = p
+        self.dir = p.dir
+        self.kq = p.kq
         self._coef: dict[float, tuple] = {}
         # error weights of the embedded first-order solution: position/attitude tangent
         # [m, rad], body twist [m/s, rad/s], lagged voltages [fraction of the supply];
@@ -128,9 +130,9 @@ class Stepper:
             p = self.system.prop
             gh = GAMMA * h
             inv_j = 1.0 / p.J
-            one_b = 1.0 + gh * p.R / p.L
+            one_b = 1.0 + gh * p.R * p.inv_L
             cj = gh * p.dir * p.k * inv_j
-            cl = gh * p.dir * p.k / p.L
+            cl = gh * p.dir * p.k * p.inv_L
             coef = (
                 np.linalg.inv(np.eye(6) - gh * self.system.body_jacobian),
                 1.0 + gh * (p.d + p.kloss) * inv_j,  # 1 + a, less its v_a part
@@ -140,8 +142,9 @@ class Stepper:
                 cl,
                 cj * cl,
                 -gh * p.dir * inv_j * p.km_eta,  # × (slip − v_a): γh ∂ω̇/∂v_a
-                gh / p.L,  # −γh ∂(di/dt)/∂V
+                gh * p.inv_L,  # −γh ∂(di/dt)/∂V
                 1.0 / (1.0 + gh / p.lag),  # the command lag's (diagonal) block
+                2.0 * gh * p.kq * inv_j,  # ∂a/∂|s|: the k_q s|s| torque's −2 k_q |s|
             )
             if len(self._coef) > 64:
                 self._coef.clear()
@@ -151,7 +154,10 @@ class Stepper:
     def rhs(
         self, q: np.ndarray, y: np.ndarray, target: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """dy/dt at (q, y) for supply voltage targets u·V_s, and the axial speeds and slips."""
+        """dy/dt at (q, y) for the lag's voltage targets (``prop.target(u)``) [V].
+
+        Also returns the axial speeds and slips (for W).
+        """
         nv, ny = self.nv, self.ny
         x, yy, zz, w = q[3:7].tolist()
         z = self.z
@@ -165,12 +171,26 @@ class Stepper:
             z[ny + 3 : ny + 6] = self.system.flow_in_body(q)
         z[ny + 6 :] = target
         lin = self.L @ z
-        tn = self.tn  # [thrust = k_m |ω| slip ; k_m/η v_a slip]
-        np.abs(lin[self.r_kmw], out=tn[: self.n])
-        tn[self.n :] = lin[self.r_kva]
+        n = self.n
+        p = self.prop
+        tn = self.tn  # [thrust = ρ k_m |ω| slip ; ρ k_m/η v_a slip + k_q s|s|]
+        np.abs(lin[self.r_kmw], out=tn[:n])
+        tn[n:] = lin[self.r_kva]
         tn *= lin[self.r_slip2]
+        if p.has_reverse or p.has_kq or p.has_table:
+            s = self.dir * y[6:nv]
+            if p.has_reverse:
+                tn *= np.tile(p.rho(s), 2)
+            if p.has_kq:
+                tn[n:] += self.kq * s * np.abs(s)
         sysm = self.system
-        tau = lin[:nv] + self.N @ tn
+        if p.has_table:
+            volt = y[nv + n :]
+            tn[:n] += p.thrust(np.zeros(n), np.zeros(n), volt)  # the tables (k_m = 0 there)
+            tau = lin[:nv] + self.N @ tn
+            tau[:6] += p.Bt[:, n:] @ p.table_torque(volt)
+        else:
+            tau = lin[:nv] + self.N @ tn
         if sysm.surface is not None:
             tau[:6] += sysm.surface.wrench(float(q[2]), z[ny : ny + 3])
         acc = sysm.pin.aba(sysm.model, sysm.data, q, y[:nv], tau)
@@ -195,17 +215,22 @@ class Stepper:
         nv, ns = self.nv, self.ns
         integrate = self.system.pin.integrate
         model = self.system.model
-        (winv, one_a0, a1, one_b, cj, cl, cjcl, cw0, gh_l, vfac) = self._coefficients(h)
-        target = u * self.vsup
+        (winv, one_a0, a1, one_b, cj, cl, cjcl, cw0, gh_l, vfac, a_q) = self._coefficients(h)
+        p = self.prop
+        target = p.target(u)
         f0, va, slip = self.rhs(q, y, target)
         # per-thruster 2×2 blocks of W⁻¹ and the coupling of ω to ν
-        one_a = one_a0 + a1 * va
+        s = self.dir * y[6:nv]
+        rho = p.rho(s)
+        one_a = one_a0 + a1 * rho * va
+        if p.has_kq:
+            one_a = one_a + a_q * np.abs(s)
         inv_det = 1.0 / (one_a * one_b + cjcl)
         P = one_b * inv_det
         Q = cj * inv_det
         R = one_a * inv_det
         S = cl * inv_det
-        cw = cw0 * (slip - va)
+        cw = cw0 * rho * (slip - va)
         G = self.G
 
         def solve(r: np.ndarray) -> np.ndarray:

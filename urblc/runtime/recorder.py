@@ -33,9 +33,9 @@ def columns(vehicle: CompiledVehicle, traj: Trajectory) -> tuple[list[str], np.n
     relative = nu.copy()  # the propellers see the flow relative to the water
     relative[:, :3] -= world_to_body(traj.q[:, 3:7], vehicle.current_at(traj.time).T)
     va = relative @ prop.G.T
-    thrust = prop.thrust(prop.dir * omega, va)
     current = traj.y[:, nv : nv + n]
     voltage = traj.y[:, nv + n :]
+    thrust = prop.thrust(prop.dir * omega, va, voltage)
     head = [
         "time [s]",
         "x [m]",

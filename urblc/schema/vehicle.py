@@ -18,6 +18,7 @@ from pydantic import BeforeValidator, Field, field_validator, model_validator
 from urblc.errors import SpecError
 from urblc.schema.base import Frozen, NonNegative, Number, Positive
 from urblc.schema.joystick import JoystickSpec
+from urblc.schema.presets import apply_preset
 from urblc.schema.yamlio import KeyPath, LineMap, load_yaml, validate
 
 
@@ -127,6 +128,16 @@ class Propeller(Frozen):
     k_r: Positive = Field(description="rotor speed to axial speed ratio k_r [m/rad]")
     k_loss: NonNegative = Field(description="rotational loss coefficient k_loss [N·m·s/rad]")
     efficiency: Number = Field(gt=0, le=1, description="power-balance efficiency η [1]")
+    k_q: NonNegative = Field(
+        0.0,
+        description="quadratic propeller torque k_q [N·m·s²/rad²]: the load torque gains "
+        "−k_q ω|ω| (a real propeller's torque); 0 = the paper's form",
+    )
+    reverse: Positive = Field(
+        1.0,
+        description="thrust-coefficient factor for reverse rotation [1] (k_m ·= reverse when "
+        "the rotor turns astern, in the thrust and the η power term); 1 = the paper's form",
+    )
 
 
 class Rotor(Frozen):
@@ -141,8 +152,49 @@ class Rotor(Frozen):
 class Supply(Frozen):
     """How a command u ∈ [−1, 1] becomes a motor voltage."""
 
-    voltage: Positive = Field(description="supply (battery) voltage; V_target = u · voltage [V]")
+    voltage: Positive = Field(
+        description="supply (battery) voltage V_s [V]; the ESC's target is "
+        "V_s · gain · sign(u) · max(0, |u| − dead_band) / (1 − dead_band)"
+    )
     lag: Positive = Field(description="time constant of the first-order command lag [s]")
+    dead_band: Annotated[Number, Field(ge=0, lt=1)] = Field(
+        0.0,
+        description="ESC dead band as a fraction of the command [1] (PWM = 1500 + 400 u µs: "
+        "0.07 is ±28 µs); no voltage inside it",
+    )
+    gain: Positive = Field(
+        1.0, description="ESC gain [1]: motor voltage at full command over the supply voltage"
+    )
+
+
+class ThrustTable(Frozen):
+    """Steady thrust against command, from data (the table thruster model)."""
+
+    command: list[Number] = Field(
+        description="commands u [1], strictly increasing, within [−1, 1] (PWM = 1500 + 400 u µs)"
+    )
+    thrust: list[Number] = Field(description="thrust along the axis at each command [N]")
+    torque: list[Number] | None = Field(
+        None,
+        description="reaction torque on the vehicle about the axis at each command [N·m]; "
+        "default: none",
+    )
+
+    @model_validator(mode="after")
+    def _shape(self) -> ThrustTable:
+        if len(self.command) < 2:
+            raise ValueError("a thrust table needs at least 2 commands")
+        if any(b <= a for a, b in itertools.pairwise(self.command)):
+            raise ValueError("table commands must be strictly increasing")
+        if self.command[0] < -1 or self.command[-1] > 1:
+            raise ValueError("table commands must lie within [-1, 1]")
+        for key in ("thrust", "torque"):
+            values = getattr(self, key)
+            if values is not None and len(values) != len(self.command):
+                raise ValueError(
+                    f"table {key} has {len(values)} values for {len(self.command)} commands"
+                )
+        return self
 
 
 class Thruster(Frozen):
@@ -158,10 +210,45 @@ class Thruster(Frozen):
     direction: Annotated[Literal[1, -1], BeforeValidator(_plus_minus_one)] = Field(
         description="b_dir: +1 if the rotor spins about +axis for positive thrust, −1 if reversed"
     )
-    motor: Motor = Field(description="the DC motor (see `motor`)")
-    propeller: Propeller = Field(description="propeller constants (see `propeller`)")
-    rotor: Rotor = Field(description="the rotor joint (see `rotor`)")
+    preset: str | None = Field(
+        None,
+        description="named parameter set (docs/thrusters.md): t200, t200-urbl, t200-scaled, "
+        "t200-table-16v; keys given here override the preset's",
+    )
+    model: Literal["propeller", "table"] = Field(
+        "propeller",
+        description="'propeller': the motor + propeller model (paper 2.3); 'table': thrust "
+        "from `table` at the lagged command, no rotor or motor dynamics",
+    )
+    motor: Motor | None = Field(None, description="the DC motor (see `motor`); propeller model")
+    propeller: Propeller | None = Field(
+        None, description="propeller constants (see `propeller`); propeller model"
+    )
+    rotor: Rotor | None = Field(
+        None,
+        description="the rotor joint (see `rotor`); a table thruster's rotor only idles "
+        "(default inertia 1e-6 kg·m²)",
+    )
     supply: Supply = Field(description="command to voltage (see `supply`)")
+    table: ThrustTable | None = Field(None, description="thrust table (see `table`); table model")
+
+    @model_validator(mode="after")
+    def _model_parts(self) -> Thruster:
+        if self.model == "propeller":
+            for key in ("motor", "propeller", "rotor"):
+                if getattr(self, key) is None:
+                    raise ValueError(
+                        f"a propeller thruster needs '{key}' (or a preset, e.g. preset: t200)"
+                    )
+            if self.table is not None:
+                raise ValueError("'table' is for model: table; this thruster is a propeller")
+        else:
+            if self.table is None:
+                raise ValueError("a table thruster needs 'table: {command: [...], thrust: [...]}'")
+            for key in ("motor", "propeller"):
+                if getattr(self, key) is not None:
+                    raise ValueError(f"a table thruster has no '{key}'; remove it")
+        return self
 
     @field_validator("axis")
     @classmethod
@@ -287,6 +374,11 @@ def load_vehicle(path: Path | str) -> LoadedVehicle:
                     name: _merge(base, entry, lines, ("defaults", section), (target, name))
                     for name, entry in entries.items()
                 }
+    entries = data.get("thrusters")
+    if isinstance(entries, dict):
+        for name, entry in entries.items():
+            if isinstance(entry, dict) and "preset" in entry:
+                entries[name] = apply_preset(entry, lines, ("thrusters", name))
     spec = validate(VehicleSpec, data, lines)
     sim = spec.simulation
     ratio = sim.output_period / sim.control_period
