@@ -42,13 +42,33 @@ def terminal_speed(p: dict, u: float, damping: float) -> float:
     return float(brentq(residual, 0.0, hi, xtol=1e-14, rtol=1e-14))
 
 
+def preset(name: str) -> dict:
+    """A preset of urblc/data/thrusters.yaml, read here with PyYAML (not urblc's loader)."""
+    from pathlib import Path
+
+    import yaml
+
+    path = Path(__file__).resolve().parent.parent / "urblc" / "data" / "thrusters.yaml"
+    return yaml.safe_load(path.read_text(encoding="utf-8"))[name]
+
+
+def _merge(base: dict, over: dict) -> dict:
+    out = dict(base)
+    for key, value in over.items():
+        out[key] = _merge(base[key], value) if isinstance(value, dict) and key in base else value
+    return out
+
+
 def bluerov2_thruster() -> dict:
     import yaml
 
     from urblc.bundled import vehicle_path
 
     data = yaml.safe_load(vehicle_path().read_text())
-    return data["defaults"]["thruster"]
+    entry = data["defaults"]["thruster"]
+    if "preset" in entry:
+        entry = _merge(preset(entry["preset"]), {k: v for k, v in entry.items() if k != "preset"})
+    return entry
 
 
 __all__ = ["bluerov2_thruster", "current", "np", "rotor_speed", "terminal_speed", "thrust"]

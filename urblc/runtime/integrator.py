@@ -223,7 +223,7 @@ class Stepper:
         s = self.dir * y[6:nv]
         rho = p.rho(s)
         one_a = one_a0 + a1 * rho * va
-        if p.has_kq:
+        if p.has_kq:  # the k_q s|s| torque's exact −2 k_q |s|
             one_a = one_a + a_q * np.abs(s)
         inv_det = 1.0 / (one_a * one_b + cjcl)
         P = one_b * inv_det
