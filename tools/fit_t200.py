@@ -75,7 +75,8 @@ def table_block() -> str:
     return (
         "t200-table-16v:\n"
         "  # Blue Robotics' 16 V bollard data (urblc/data/t200_16V.csv) as a thrust table:\n"
-        "  # u = (PWM − 1500 µs) / 400 µs, thrust = kgf · 9.80665 N (written by tools/fit_t200.py)\n"
+        "  # u = (PWM − 1500 µs) / 400 µs, thrust = kgf · 9.80665 N\n"
+        "  # (written by tools/fit_t200.py)\n"
         "  model: table\n"
         "  supply: {voltage: 16.0, lag: 0.1}\n"
         "  table:\n"

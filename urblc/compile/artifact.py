@@ -16,12 +16,12 @@ import numpy as np
 
 from urblc.atomic import atomic_write
 from urblc.compile.hydro import LinkField
-from urblc.compile.thrusters import ThrusterParams
+from urblc.compile.thrusters import ThrusterParams, ThrusterTable
 from urblc.compile.vehicle import CompiledVehicle
 from urblc.errors import ArtifactError
 
 FORMAT = "urblc-artifact"
-VERSION = 2  # 2: water current and surface, drag tensors
+VERSION = 3  # 2: water current and surface, drag tensors; 3: k_q, reverse, ESC, tables
 
 
 def save(vehicle: CompiledVehicle, path: Path) -> None:
@@ -76,6 +76,14 @@ def save(vehicle: CompiledVehicle, path: Path) -> None:
     }
     for name in ThrusterParams.FIELDS:
         arrays[f"thruster_{name}"] = getattr(vehicle.thrusters, name)
+    # table thrusters: rows [thruster index, command, thrust, torque]
+    rows = [
+        [j, u, f, t]
+        for j, table in enumerate(vehicle.thrusters.tables)
+        if table is not None
+        for u, f, t in zip(table.command, table.thrust, table.torque, strict=True)
+    ]
+    arrays["thruster_tables"] = np.array(rows, dtype=float).reshape(len(rows), 4)
     with atomic_write(path, "wb") as out:
         np.savez(out, **cast(dict[str, Any], arrays))
 
@@ -95,6 +103,7 @@ def _check_arrays(arrays: dict[str, np.ndarray], header: dict) -> None:
         "initial_rpy": (3,),
         "link_table": (links, 18),
         **{f"thruster_{name}": (n,) for name in ThrusterParams.FIELDS},
+        "thruster_tables": (arrays["thruster_tables"].shape[0], 4),
     }
     current = arrays["current"]
     if not (current.shape == (3,) or (current.ndim == 2 and current.shape[1] == 4)):
@@ -117,6 +126,25 @@ def _check_arrays(arrays: dict[str, np.ndarray], header: dict) -> None:
     for key in ("thruster_names", "link_names", "unmodelled_links"):
         if not isinstance(header[key], list) or not all(isinstance(i, str) for i in header[key]):
             raise ValueError(f"header {key} must be a list of names")
+
+
+def _tables(rows: np.ndarray, n: int) -> tuple[ThrusterTable | None, ...]:
+    """Per-thruster tables from rows [index, command, thrust, torque] (checked)."""
+    if len(rows) == 0:
+        return ()
+    index = rows[:, 0]
+    if np.any(index != np.round(index)) or index.min() < 0 or index.max() >= n:
+        raise ValueError("thruster_tables names a thruster that does not exist")
+    out: list[ThrusterTable | None] = []
+    for j in range(n):
+        mine = rows[index == j]
+        if len(mine) == 0:
+            out.append(None)
+            continue
+        if len(mine) < 2 or np.any(np.diff(mine[:, 1]) <= 0):
+            raise ValueError(f"thruster_tables of thruster {j}: commands must increase")
+        out.append(ThrusterTable(mine[:, 1].copy(), mine[:, 2].copy(), mine[:, 3].copy()))
+    return tuple(out)
 
 
 def _joystick(header: dict) -> dict[str, Any]:
@@ -165,10 +193,11 @@ def load(path: Path) -> CompiledVehicle:
             LinkField(name, row[0], row[1], row[2:5], row[5:8], row[8:17].reshape(3, 3), row[17])
             for name, row in zip(header["link_names"], table, strict=True)
         ]
-        thrusters = ThrusterParams(
-            **{name: arrays[f"thruster_{name}"] for name in ThrusterParams.FIELDS}
-        )
         _check_arrays(arrays, header)
+        thrusters = ThrusterParams(
+            **{name: arrays[f"thruster_{name}"] for name in ThrusterParams.FIELDS},
+            tables=_tables(arrays["thruster_tables"], len(header["thruster_names"])),
+        )
         joystick = _joystick(header)
         return CompiledVehicle(
             name=header["name"],

@@ -63,7 +63,7 @@ class BollardData:
 
     @property
     def command(self) -> np.ndarray:
-        """u = (PWM − 1500) / 400 [1]."""
+        """The command u = (PWM − 1500) / 400 [1]."""
         return (self.pwm - PWM_NEUTRAL) / PWM_SPAN
 
 
@@ -139,7 +139,7 @@ class FitResult:
     evaluations: int
 
     def relative_rms(self, key: str) -> float:
-        """rms residual as a fraction of full scale [1]."""
+        """The rms residual as a fraction of full scale [1]."""
         return self.residual_rms[key] / self.full_scale[key]
 
     def relative_max(self, key: str) -> float:

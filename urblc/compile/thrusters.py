@@ -131,7 +131,9 @@ def rotor_speed_at_bollard(params: ThrusterParams, volt: np.ndarray) -> np.ndarr
     c = params.damping + params.k_loss
     b = params.resistance * c + params.constant**2
     with np.errstate(divide="ignore", invalid="ignore"):
-        root = np.sqrt(b * b + 4.0 * params.k_q * params.resistance * params.constant * np.abs(volt))
+        root = np.sqrt(
+            b * b + 4.0 * params.k_q * params.resistance * params.constant * np.abs(volt)
+        )
         s = 2.0 * volt * params.constant / (b + root)
     return np.where(params.is_table, 0.0, s)
 
@@ -289,3 +291,34 @@ def allocation(
     return Allocation(
         B, inverse, rank, condition, wrench_max, reachable, thrust_max, thrust_min, curve_u, curve
     )
+
+
+def one_thruster(params: ThrusterParams, j: int) -> ThrusterParams:
+    """Thruster j's constants alone (arrays of length 1)."""
+    from dataclasses import replace
+
+    arrays = {name: getattr(params, name)[j : j + 1].copy() for name in ThrusterParams.FIELDS}
+    tables = (params.tables[j],) if params.tables and params.tables[j] is not None else ()
+    return replace(params, **arrays, tables=tables)
+
+
+def bollard_curve(
+    params: ThrusterParams, j: int, voltage: float, pwm: np.ndarray
+) -> dict[str, np.ndarray]:
+    """Steady bollard state of thruster j on a ``voltage`` [V] supply against PWM [µs].
+
+    u = (PWM − 1500) / 400 (ArduSub), clipped to [−1, 1]; keys as ``steady_bollard``'s plus
+    ``pwm`` [µs], ``command`` [1] and ``rpm`` [1/min] (rotor speed magnitude).
+    """
+    from dataclasses import replace
+
+    one = one_thruster(params, j)
+    one = replace(one, voltage=np.array([float(voltage)]))
+    pwm = np.asarray(pwm, dtype=float)
+    u = np.clip((pwm - 1500.0) / 400.0, -1.0, 1.0)
+    state = steady_bollard(one, u)
+    state = {key: np.broadcast_to(value, u.shape).copy() for key, value in state.items()}
+    state["pwm"] = pwm
+    state["command"] = u
+    state["rpm"] = np.abs(state["speed"]) * 60.0 / (2.0 * np.pi)
+    return state

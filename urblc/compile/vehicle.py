@@ -190,7 +190,7 @@ def compile_vehicle(loaded: LoadedVehicle) -> CompiledVehicle:
         axes[j] = X.rotation @ np.array(thruster.axis)
         positions[j] = X.act(np.array(thruster.position))
         n = axes[j]
-        J = thruster.rotor.inertia
+        J = thruster.rotor.inertia if thruster.rotor is not None else TABLE_ROTOR_INERTIA
         inertia = J * np.outer(n, n) + 0.5 * J * (np.eye(3) - np.outer(n, n))  # a thin disc
         jid = model.addJoint(
             1, pin.JointModelRevoluteUnaligned(n), pin.SE3(np.eye(3), positions[j]), f"{name}_rotor"

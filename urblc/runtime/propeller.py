@@ -98,5 +98,8 @@ class PropellerModel:
     def speed_coefficient(self, s: np.ndarray, va: np.ndarray) -> np.ndarray:
         """−∂(net rotor torque)/∂s [N·m·s/rad]: damper, losses, k_q and the v_a term."""
         return (
-            self.d + self.kloss + 2.0 * self.kq * np.abs(s) + self.rho(s) * self.km_eta * self.kr * va
+            self.d
+            + self.kloss
+            + 2.0 * self.kq * np.abs(s)
+            + self.rho(s) * self.km_eta * self.kr * va
         )
