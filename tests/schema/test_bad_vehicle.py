@@ -63,7 +63,9 @@ TOP_KEYS = (
     "defaults, description, initial, joystick, links, name, profiles, simulation, thrusters, "
     "urdf, water"
 )
-THRUSTER_KEYS = "axis, direction, link, motor, position, propeller, rotor, supply"
+THRUSTER_KEYS = (
+    "axis, direction, link, model, motor, position, preset, propeller, rotor, supply, table"
+)
 
 
 def edit(old: str, new: str, text: str = GOOD) -> str:
