@@ -18,12 +18,12 @@ from urblc.atomic import atomic_write
 from urblc.compile.fossen import FossenTerms
 from urblc.compile.hydro import LinkField
 from urblc.compile.lumped import LumpedBody
-from urblc.compile.thrusters import ThrusterParams
+from urblc.compile.thrusters import ThrusterParams, ThrusterTable
 from urblc.compile.vehicle import CompiledVehicle
 from urblc.errors import ArtifactError
 
 FORMAT = "urblc-artifact"
-VERSION = 3  # 2: water current and surface, drag tensors; 3: Fossen terms, lumped bodies
+VERSION = 3  # 2: current, surface, drag tensors; 3: Fossen, lumped, k_q, reverse, ESC, tables
 
 
 def save(vehicle: CompiledVehicle, path: Path) -> None:
@@ -86,6 +86,14 @@ def save(vehicle: CompiledVehicle, path: Path) -> None:
     if vehicle.lumped is not None:
         arrays["lumped_mass_matrix"] = vehicle.lumped.mass_matrix
         arrays["lumped_gravity"] = vehicle.lumped.gravity
+    # table thrusters: rows [thruster index, command, thrust, torque]
+    rows = [
+        [j, u, f, t]
+        for j, table in enumerate(vehicle.thrusters.tables)
+        if table is not None
+        for u, f, t in zip(table.command, table.thrust, table.torque, strict=True)
+    ]
+    arrays["thruster_tables"] = np.array(rows, dtype=float).reshape(len(rows), 4)
     with atomic_write(path, "wb") as out:
         np.savez(out, **cast(dict[str, Any], arrays))
 
@@ -113,6 +121,7 @@ def _check_arrays(arrays: dict[str, np.ndarray], header: dict) -> None:
         "initial_rpy": (3,),
         "link_table": (links, 18),
         **{f"thruster_{name}": (n,) for name in ThrusterParams.FIELDS},
+        "thruster_tables": (arrays["thruster_tables"].shape[0], 4),
     }
     fossen = header["fossen"]
     if fossen is not None and not (
@@ -146,6 +155,25 @@ def _check_arrays(arrays: dict[str, np.ndarray], header: dict) -> None:
     for key in ("thruster_names", "link_names", "unmodelled_links"):
         if not isinstance(header[key], list) or not all(isinstance(i, str) for i in header[key]):
             raise ValueError(f"header {key} must be a list of names")
+
+
+def _tables(rows: np.ndarray, n: int) -> tuple[ThrusterTable | None, ...]:
+    """Per-thruster tables from rows [index, command, thrust, torque] (checked)."""
+    if len(rows) == 0:
+        return ()
+    index = rows[:, 0]
+    if np.any(index != np.round(index)) or index.min() < 0 or index.max() >= n:
+        raise ValueError("thruster_tables names a thruster that does not exist")
+    out: list[ThrusterTable | None] = []
+    for j in range(n):
+        mine = rows[index == j]
+        if len(mine) == 0:
+            out.append(None)
+            continue
+        if len(mine) < 2 or np.any(np.diff(mine[:, 1]) <= 0):
+            raise ValueError(f"thruster_tables of thruster {j}: commands must increase")
+        out.append(ThrusterTable(mine[:, 1].copy(), mine[:, 2].copy(), mine[:, 3].copy()))
+    return tuple(out)
 
 
 def _joystick(header: dict) -> dict[str, Any]:
@@ -194,10 +222,11 @@ def load(path: Path) -> CompiledVehicle:
             LinkField(name, row[0], row[1], row[2:5], row[5:8], row[8:17].reshape(3, 3), row[17])
             for name, row in zip(header["link_names"], table, strict=True)
         ]
-        thrusters = ThrusterParams(
-            **{name: arrays[f"thruster_{name}"] for name in ThrusterParams.FIELDS}
-        )
         _check_arrays(arrays, header)
+        thrusters = ThrusterParams(
+            **{name: arrays[f"thruster_{name}"] for name in ThrusterParams.FIELDS},
+            tables=_tables(arrays["thruster_tables"], len(header["thruster_names"])),
+        )
         joystick = _joystick(header)
         fossen = (
             FossenTerms(
