@@ -1,9 +1,14 @@
-"""Steady states of the paper's propeller model, solved by hand (independent of the runtime).
+"""Steady states of the propeller model, solved by hand (independent of the runtime).
 
-With the command lag settled (V = u·V_supply) and ds/dt = di/dt = 0, eliminating the
-current from R i + k s = V leaves an equation linear in s for a given axial speed v_a:
+With the command lag settled (V = the ESC's voltage for u) and ds/dt = di/dt = 0,
+eliminating the current from R i + k s = V leaves one equation in s for a given axial
+speed v_a (ρ = the reverse factor for s < 0, 1 otherwise; σ = sign(v_a) for the
+symmetric η term, 1 for URBL's):
 
-    k (V − k s) / R − d s − (k_m/η) v_a (k_r s − v_a) − k_loss s = 0
+    k (V − k s) / R − d s − ρ σ (k_m/η) v_a (k_r s − v_a) − k_loss s − k_q s|s| = 0
+
+linear in s for the paper's model (k_q = 0, solved in closed form) and solved by bisection
+otherwise. ESC: V = V_s g sign(u) max(0, |u| − δ)/(1 − δ).
 """
 
 from __future__ import annotations
@@ -11,22 +16,69 @@ from __future__ import annotations
 import numpy as np
 
 
+def _get(p: dict, section: str, key: str, default: float = 0.0) -> float:
+    return float(p.get(section, {}).get(key, default))
+
+
+def voltage(p: dict, u: float) -> float:
+    """The ESC's motor voltage for command u [V]."""
+    band = _get(p, "supply", "dead_band")
+    duty = np.sign(u) * max(0.0, abs(u) - band) / (1.0 - band)
+    return float(duty * _get(p, "supply", "gain", 1.0) * p["supply"]["voltage"])
+
+
 def rotor_speed(p: dict, u: float, va: float) -> float:
     k, R = p["motor"]["constant"], p["motor"]["resistance"]
     km, kr = p["propeller"]["k_m"], p["propeller"]["k_r"]
     kl, eta = p["propeller"]["k_loss"], p["propeller"]["efficiency"]
-    d = p["rotor"]["damping"]
-    volt = u * p["supply"]["voltage"]
-    return (k * volt / R + km / eta * va * va) / (k * k / R + d + kl + km / eta * kr * va)
+    kq, reverse = _get(p, "propeller", "k_q"), _get(p, "propeller", "reverse", 1.0)
+    symmetric = p["propeller"].get("advance_torque", "urbl") == "symmetric"
+    d = _get(p, "rotor", "damping")
+    volt = voltage(p, u)
+    if kq == 0 and reverse == 1.0 and not symmetric:
+        return (k * volt / R + km / eta * va * va) / (k * k / R + d + kl + km / eta * kr * va)
+    from scipy.optimize import brentq
+
+    def torque(s: float) -> float:
+        rho = reverse if s < 0 else 1.0
+        sigma = float(np.sign(va)) if symmetric else 1.0
+        return (
+            k * (volt - k * s) / R
+            - d * s
+            - rho * sigma * km / eta * va * (kr * s - va)
+            - kl * s
+            - kq * s * abs(s)
+        )
+
+    bound = 10.0 * abs(volt) / k + 2.0 * abs(va) / kr + 1.0  # beyond no-load and windmill
+    return float(brentq(torque, -bound, bound, xtol=1e-14, rtol=1e-15))
 
 
 def thrust(p: dict, s: float, va: float) -> float:
-    return p["propeller"]["k_m"] * abs(s) * (p["propeller"]["k_r"] * s - va)
+    rho = _get(p, "propeller", "reverse", 1.0) if s < 0 else 1.0
+    return rho * p["propeller"]["k_m"] * abs(s) * (p["propeller"]["k_r"] * s - va)
 
 
 def current(p: dict, u: float, s: float) -> float:
     k, R = p["motor"]["constant"], p["motor"]["resistance"]
-    return (u * p["supply"]["voltage"] - k * s) / R
+    return (voltage(p, u) - k * s) / R
+
+
+def load_torque(p: dict, s: float, va: float) -> float:
+    """The water's torque on the rotor (eq. 10 + k_q s|s|), s coordinates [N·m]."""
+    km, kr = p["propeller"]["k_m"], p["propeller"]["k_r"]
+    rho = _get(p, "propeller", "reverse", 1.0) if s < 0 else 1.0
+    sigma = float(np.sign(va)) if p["propeller"].get("advance_torque") == "symmetric" else 1.0
+    return (
+        -rho * sigma * km / p["propeller"]["efficiency"] * va * (kr * s - va)
+        - p["propeller"]["k_loss"] * s
+        - _get(p, "propeller", "k_q") * s * abs(s)
+    )
+
+
+def reaction_torque(p: dict, s: float) -> float:
+    """The water's torque on the rotor at bollard, as felt by the vehicle about +n (b_dir = 1)."""
+    return -(p["propeller"]["k_loss"] * s + _get(p, "propeller", "k_q") * s * abs(s))
 
 
 def terminal_speed(p: dict, u: float, damping: float) -> float:
@@ -71,4 +123,13 @@ def bluerov2_thruster() -> dict:
     return entry
 
 
-__all__ = ["bluerov2_thruster", "current", "np", "rotor_speed", "terminal_speed", "thrust"]
+__all__ = [
+    "bluerov2_thruster",
+    "current",
+    "load_torque",
+    "reaction_torque",
+    "rotor_speed",
+    "terminal_speed",
+    "thrust",
+    "voltage",
+]

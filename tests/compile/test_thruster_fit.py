@@ -56,8 +56,8 @@ def test_rerunning_the_fit_reproduces_the_shipped_preset(result):
         assert x[name] == pytest.approx(value, rel=1e-4), name
 
 
-def test_kq_zero_is_the_papers_steady_bollard_exactly(bluerov2):
-    p = bluerov2.thrusters
+def test_kq_zero_is_the_papers_steady_bollard_exactly(tmp_path):
+    p = compile_path(vehicle_with(tmp_path, {"preset": "t200-scaled"})).thrusters
     u = np.linspace(-1, 1, 41)[:, None]
     state = steady_bollard(p, u)
     c = p.damping + p.k_loss

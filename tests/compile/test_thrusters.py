@@ -9,7 +9,7 @@ import pytest
 import steady
 
 from urblc.compile.summary import warnings
-from urblc.compile.thrusters import steady_bollard
+from urblc.compile.thrusters import WEAK, steady_bollard
 
 S2 = math.sqrt(0.5)
 # Facts page positions (Gazebo models) and the paper's Figure 12 axes, FLU
@@ -34,9 +34,11 @@ def test_steady_bollard_state_solves_the_motor_and_rotor_equations(bluerov2):
     np.testing.assert_allclose(state["speed"], s, rtol=1e-12)
     np.testing.assert_allclose(state["thrust"], steady.thrust(params, s, 0.0), rtol=1e-12)
     np.testing.assert_allclose(state["current"], steady.current(params, 0.7, s), rtol=1e-12)
-    # the reaction torque on the vehicle is the water's torque on the rotor: −d k_loss s
-    k_loss = params["propeller"]["k_loss"]
-    np.testing.assert_allclose(state["reaction_torque"], -np.array(DIRECTIONS) * k_loss * s)
+    # the reaction torque on the vehicle is the water's torque on the rotor:
+    # −d (k_loss s + k_q s|s|)
+    np.testing.assert_allclose(
+        state["reaction_torque"], np.array(DIRECTIONS) * steady.reaction_torque(params, s)
+    )
 
 
 def test_allocation_matrix_columns_are_thrust_lines_plus_reaction_torques(bluerov2):
@@ -68,8 +70,26 @@ def test_allocation_matches_the_steady_wrench_of_the_propeller_model(bluerov2):
     )
 
 
-@pytest.mark.parametrize("axis", range(6))
+def test_pitch_is_left_out_of_the_inverse_on_the_standard_frame(bluerov2):
+    """The horizontal thrusters lie in one plane and the vertical ones on the pitch axis:
+    pitch comes only from reaction torques and the 6 mm thrust-plane offset, at 1/87 of the
+    surge gain (σ_min/σ_max of B), so B⁺ leaves it out and pitch demands are ignored."""
+    alloc = bluerov2.allocation
+    sv = np.linalg.svd(alloc.matrix, compute_uv=False)
+    assert sv[-1] / sv[0] < WEAK < sv[-2] / sv[0]
+    assert alloc.rank == 6  # B itself is full rank ...
+    assert alloc.wrench_max[4] == 0.0  # ... but pitch is not controlled
+    assert np.all(alloc.wrench_max[[0, 1, 2, 3, 5]] > 0)
+    np.testing.assert_array_equal(alloc.demand_to_command(np.eye(6)[4]), np.zeros(6))
+    # pure surge: the four horizontal thrusters push alike (no front/rear trade for pitch;
+    # 0.01 % apart for the 0.14 m / 0.15 m lever arms' yaw and roll)
+    thrust = steady_bollard(bluerov2.thrusters, alloc.demand_to_command(np.eye(6)[0] * 0.5))
+    np.testing.assert_allclose(thrust["thrust"][:4], thrust["thrust"][0], rtol=2e-4)
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2, 3, 5])
 def test_a_pure_demand_gives_a_pure_wrench_at_bollard(bluerov2, axis):
+    """Pure on every controlled axis; only pitch (not controlled) may take what is left."""
     alloc = bluerov2.allocation
     demand = np.zeros(6)
     demand[axis] = 0.5
@@ -77,23 +97,29 @@ def test_a_pure_demand_gives_a_pure_wrench_at_bollard(bluerov2, axis):
     thrust = steady_bollard(bluerov2.thrusters, u)["thrust"]
     expected = np.zeros(6)
     expected[axis] = 0.5 * alloc.wrench_max[axis]
-    np.testing.assert_allclose(alloc.matrix @ thrust, expected, atol=1e-6 * alloc.wrench_max.max())
+    controlled = alloc.wrench_max > 0
+    np.testing.assert_allclose(
+        (alloc.matrix @ thrust)[controlled],
+        expected[controlled],
+        atol=1e-9 * alloc.wrench_max.max(),
+    )
 
 
 def test_demand_1_uses_some_thruster_fully_and_saturation_keeps_the_direction(bluerov2):
     alloc = bluerov2.allocation
-    for axis in range(6):
+    for axis in (0, 1, 2, 3, 5):
         demand = np.zeros(6)
         demand[axis] = 1.0
-        assert np.abs(alloc.demand_to_command(demand)).max() == pytest.approx(1.0, abs=1e-6)
+        assert np.abs(alloc.demand_to_command(demand)).max() == pytest.approx(1.0, abs=1e-9)
     demand = np.array([1.0, 1.0, 1.0, 0.0, 0.0, 1.0])  # far beyond what the thrusters can do
     u = alloc.demand_to_command(demand)
-    assert np.abs(u).max() == pytest.approx(1.0, abs=1e-6)
-    wrench = alloc.matrix @ steady_bollard(bluerov2.thrusters, u)["thrust"]
-    wanted = alloc.wrench_max * demand
+    assert np.abs(u).max() == pytest.approx(1.0, abs=1e-9)
+    controlled = alloc.wrench_max > 0
+    wrench = (alloc.matrix @ steady_bollard(bluerov2.thrusters, u)["thrust"])[controlled]
+    wanted = (alloc.wrench_max * demand)[controlled]
     scale = wrench @ wanted / (wanted @ wanted)
     assert 0 < scale < 1
-    np.testing.assert_allclose(wrench, scale * wanted, atol=1e-6 * np.abs(wanted).max())
+    np.testing.assert_allclose(wrench, scale * wanted, atol=1e-9 * np.abs(wanted).max())
 
 
 def test_a_vehicle_with_two_thrusters_warns_and_ignores_what_it_cannot_do(tmp_path):

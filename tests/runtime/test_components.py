@@ -92,6 +92,26 @@ def _rod_with_thruster(tmp_path, axis: str, thruster: dict, rod_drag: float, rod
     return compile_path(write_vehicle(tmp_path, urdf, overlay, "rod"))
 
 
+@pytest.mark.parametrize("form", ["urbl", "symmetric"])
+def test_thrust_astern_mirrors_thrust_ahead_only_with_the_symmetric_power_term(tmp_path, form):
+    """u = ±0.5 on the rod (reverse factor 1): the symmetric η term gives mirrored terminal
+    speeds; URBL's form lets the water drive the rotor astern, so the rod goes faster astern
+    (speeds solved by hand: steady.terminal_speed with the rotor's torque balance)."""
+    params = steady.bluerov2_thruster()
+    params["propeller"] = {**params["propeller"], "reverse": 1.0, "advance_torque": form}
+    vehicle = _rod_with_thruster(tmp_path, "x", params, 10.0, 1.0)
+    speeds = []
+    for u in (0.5, -0.5):
+        traj = simulate(vehicle, ConstantSource(np.array([u])), 10.0, Timing(0.01, 0.01, 0.1))
+        speeds.append(traj.y[-1, 0])
+    ahead = steady.terminal_speed(params, 0.5, 10.0)
+    assert speeds[0] == pytest.approx(ahead, rel=1e-6)
+    if form == "symmetric":
+        assert speeds[1] == pytest.approx(-ahead, rel=1e-6)
+    else:
+        assert -speeds[1] > 1.05 * ahead
+
+
 @pytest.mark.parametrize("axis", list(AXES))
 def test_propeller_on_a_neutral_rod_pushes_stably_along_each_axis(tmp_path, axis):
     params = steady.bluerov2_thruster()
@@ -115,8 +135,7 @@ def test_propeller_on_a_neutral_rod_pushes_stably_along_each_axis(tmp_path, axis
     # through the motor and spins it against its rotational drag only (the drag lever arms
     # are on the axis)
     assert last[6] == pytest.approx(s, rel=1e-6)
-    prop = params["propeller"]
-    load = -prop["k_m"] / prop["efficiency"] * v_t * (prop["k_r"] * s - v_t) - prop["k_loss"] * s
+    load = steady.load_torque(params, s, v_t)
     spin = load / rod_k
     assert last[3:6] @ a == pytest.approx(spin, rel=1e-6)
     # stable: no oscillation left in the rotor speed over the last second

@@ -46,21 +46,47 @@ def test_forward_profile_is_steady_straight_and_rises_with_net_buoyancy(bluerov2
         assert y[6 + j] * bluerov2.thrusters.direction[j] == pytest.approx(s, rel=1e-6, abs=1e-9)
         force += steady.thrust(params, s, va[j]) * bluerov2.thruster_axes[j]
     # the vertical rise is the net buoyancy against the drag (w = B e_z / ΣνA), plus what
-    # the idle vertical thrusters windmill
-    assert abs(force[2]) < 1e-3 * abs(net)
+    # the idle vertical thrusters windmill (a brake: they see the climb as v_a)
+    assert -abs(net) < force[2] <= 0
     assert y[2] == pytest.approx((force[2] + net * e[2]) / damping, rel=1e-5)
     assert y[0] == pytest.approx((force[0] + net * e[0]) / damping, rel=1e-5)
-    # in the world, the rise is that heave plus the surge tilted by the small steady pitch
+    # pitch: the thrust plane is 5.8 mm below the CG and the drag centre is off it too; pitch
+    # is not controlled on this frame, so the vehicle settles nose-up where the righting
+    # moment (in K e and the weight) balances the thrusters' and the drag's moments
+    cg = bluerov2.cg
+    weight = -bluerov2.mass * bluerov2.gravity * e
+    moment = (bluerov2.buoyancy @ e - bluerov2.damping @ y[:6])[3:] + np.cross(cg, weight)
+    for j, u in enumerate(traj.command[-1]):
+        s = steady.rotor_speed(params, u, va[j])
+        n_j, r_j = bluerov2.thruster_axes[j], bluerov2.thruster_positions[j]
+        moment += steady.thrust(params, s, va[j]) * np.cross(r_j, n_j)
+        load = steady.load_torque(params, s, va[j])  # the water's torque on the rotor
+        moment += bluerov2.thrusters.direction[j] * load * n_j
+    np.testing.assert_allclose(moment, 0.0, atol=1e-6)
     pitch = -np.arcsin(e[0])
-    assert 0 < pitch < np.radians(1.0)
+    assert np.radians(-15.0) < pitch < 0  # nose up
+    # in the world, the rise is that heave plus the surge tilted by the steady pitch
     rise_rate = (traj.q[-1, 2] - traj.q[i30, 2]) / (traj.time[-1] - traj.time[i30])
     assert rise_rate == pytest.approx(np.cos(pitch) * y[2] - np.sin(pitch) * y[0], rel=1e-4)
 
 
 def test_drifting_vehicle_rises_at_net_buoyancy_over_drag(bluerov2):
+    """w = (B − W + windmilling thrust of the idle vertical thrusters) / Σ ν A."""
+    from scipy.optimize import brentq
+
     traj = simulate(bluerov2, ConstantSource(np.zeros(6)), 10.0)  # default, adaptive steps
     w = (traj.q[-1, 2] - traj.q[-21, 2]) / (traj.time[-1] - traj.time[-21])
-    assert w == pytest.approx(bluerov2.net_buoyancy / bluerov2.damping[2, 2], rel=1e-4)
+    params = steady.bluerov2_thruster()
+    vertical = [j for j, n in enumerate(bluerov2.thruster_axes) if n[2] > 0.99]
+    assert len(vertical) == 2
+
+    def balance(speed: float) -> float:  # along z; their axes are +z, so v_a = speed
+        windmill = steady.thrust(params, steady.rotor_speed(params, 0.0, speed), speed)
+        return bluerov2.net_buoyancy + 2 * windmill - bluerov2.damping[2, 2] * speed
+
+    expected = brentq(balance, 0.0, 1.0, xtol=1e-14)
+    assert w == pytest.approx(expected, rel=1e-4)
+    assert expected < bluerov2.net_buoyancy / bluerov2.damping[2, 2]  # windmilling brakes
 
 
 def _errors(vehicle, demand, duration, steps):
@@ -83,10 +109,13 @@ def test_integrator_converges_at_second_order(request, name):
     """Against Radau (rtol 1e-10) on a 3-D manoeuvre with the stiff rotors included (and
     with Fossen's added mass, Coriolis and quadratic damping: W's body block per step)."""
     vehicle = request.getfixturevalue(name)
-    err = _errors(vehicle, [0.6, -0.3, 0.4, 0.0, 0.0, 0.3], 2.0, [0.04, 0.02, 0.01])
+    err = _errors(vehicle, [0.6, -0.3, 0.4, 0.0, 0.0, 0.3], 2.0, [0.02, 0.01, 0.005, 0.0025])
     ratios = err[:-1] / err[1:]
-    assert np.all((ratios > 3.5) & (ratios < 4.6)), (err, ratios)
-    assert err[1] < 1e-3  # the default-sized step is sub-millimetre here
+    # never worse than second order; 4 per halving once the rotors' spin-up (stiff, ~10 ms)
+    # is resolved (at 20 ms the error still falls faster than h²)
+    assert np.all(ratios > 3.5), (err, ratios)
+    assert np.all(ratios[1:] < 4.6), (err, ratios)
+    assert err[0] < 2e-3  # about a millimetre at 20 ms steps
 
 
 def test_default_adaptive_timing_is_within_a_millimetre_of_the_reference(bluerov2):

@@ -36,7 +36,8 @@ WATERS = {
 
 
 def with_new_thruster_terms(vehicle):
-    """k_q > 0, reverse ≠ 1 and a dead band on t1-t4; t5 and t6 table thrusters."""
+    """k_q > 0, reverse ≠ 1 and a dead band on t1-t4 (the symmetric η term on t1, t2 and
+    URBL's on t3, t4); t5 and t6 table thrusters."""
     from urblc.compile.thrusters import ThrusterTable
 
     p = vehicle.thrusters
@@ -47,6 +48,7 @@ def with_new_thruster_terms(vehicle):
     changes["k_q"] = np.where(table, 0.0, 4e-6)
     changes["reverse"] = np.full(6, 0.78)
     changes["dead_band"] = np.full(6, 0.05)
+    changes["symmetric"] = np.array([1.0, 1.0, 0.0, 0.0, 0.0, 0.0])
     command = np.array([-1.0, -0.1, 0.1, 1.0])
     tables = tuple(
         ThrusterTable(command, np.array([-30.0, -1.0, 1.5, 40.0]), np.array([0.2, 0, 0, -0.3]))

@@ -69,7 +69,7 @@ def test_lumped_derivative_equals_the_multibody_one(request, name):
         reference = plain_full.rhs(q, y, u)
         atol = 1e-12 * np.abs(reference).max()
         np.testing.assert_allclose(plain_lumped.rhs(q, y, u), reference, rtol=0, atol=atol)
-        got = fused.rhs(q, y, u * full.thrusters.voltage)[0]
+        got = fused.rhs(q, y, plain_lumped.prop.target(u))[0]
         np.testing.assert_allclose(got, reference, rtol=0, atol=atol)
 
 

@@ -36,7 +36,12 @@ ZEROED_BELOW_RPM = 300.0  # the data sheet reports 0 below this speed
 K_R = 0.0125  # [m/rad] as the BlueROV2 overlay's scaled set (zero thrust at 4.5 m/s)
 EFFICIENCY = 0.4  # [1] URBL
 INDUCTANCE = 1.0e-4  # [H] a T200 winding is tens of µH
-INERTIA = 1.0e-6  # [kg·m²] URBL's rotor
+# [kg·m²] rotor + propeller, estimated (no published value): the 76 mm three-blade propeller
+# (~12 g, J ≈ 0.3 m R² ≈ 5e-6) and the magnet bell (~40 g at ~15 mm, J ≈ m r² ≈ 9e-6).
+# URBL's 1e-6 is a placeholder ~15 times smaller; with the fitted ω|ω| torque it makes the
+# rotor a 0.3 ms mode that fixed steps above ~5 ms cannot follow (ROS2's first stage
+# overshoots a stiff mode by 1/γ ≈ 3.4 and the quadratic torque amplifies the overshoot).
+INERTIA = 1.5e-5
 LAG = 0.1  # [s] URBL's command lag
 
 NAMES = ("resistance", "constant", "k_loss", "k_q", "thrust_coefficient", "reverse", "dead_band")
@@ -114,6 +119,7 @@ def params_of(x: np.ndarray, voltage: float) -> ThrusterParams:
         reverse=one(reverse),
         dead_band=one(dead_band),
         gain=one(1.0),
+        symmetric=one(1.0),  # not seen at bollard (v_a = 0); the t200 preset is symmetric
     )
 
 

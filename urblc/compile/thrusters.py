@@ -8,9 +8,13 @@ the motor and propeller equations are the same for both handednesses:
     L di/dt = V − R i − k s
     J ds/dt = k i − d s + τ_load(s, v_a)
     F = ρ(s) k_m |s| (k_r s − v_a)                              (eq. 8)
-    τ_load = −ρ(s) k_m v_a (k_r s − v_a) / η − k_loss s − k_q s|s|   (eq. 10 + ω|ω| torque)
+    τ_load = −ρ(s) σ k_m v_a (k_r s − v_a) / η − k_loss s − k_q s|s|   (eq. 10 + ω|ω|)
 
-ρ(s) is 1 for s ≥ 0 and the ``reverse`` factor for s < 0 (a propeller pushes less astern).
+ρ(s) is 1 for s ≥ 0 and the ``reverse`` factor for s < 0 (a propeller pushes less astern);
+σ is 1 (the paper's and URBL's eq. 10) or sign(v_a) (``advance_torque: symmetric``): eq.
+9's power balance τ s η = F v_a for thrust along the motion in both directions, and one
+stable windmilling speed s = v_a / k_r either way; URBL's form instead lets the water drive
+a rotor that pushes astern while the vehicle moves astern.
 With k_q = 0, ρ = 1, δ = 0 and g = 1 this is exactly the paper's model. v_a is the
 housing's velocity through the water along n. The load torque acts on the rotor from the
 water; its reaction reaches the vehicle through the motor, so at steady bollard the vehicle
@@ -61,6 +65,7 @@ class ThrusterParams:
     reverse: np.ndarray
     dead_band: np.ndarray
     gain: np.ndarray
+    symmetric: np.ndarray  # 1: η term × sign(v_a) (advance_torque: symmetric); 0: URBL's
     tables: tuple[ThrusterTable | None, ...] = field(default=())
 
     FIELDS = (
@@ -80,6 +85,7 @@ class ThrusterParams:
         "reverse",
         "dead_band",
         "gain",
+        "symmetric",
     )
 
     @property
@@ -170,6 +176,28 @@ def steady_bollard(params: ThrusterParams, u: np.ndarray) -> dict[str, np.ndarra
     }
 
 
+def command_for_thrust(params: ThrusterParams, thrust: np.ndarray) -> np.ndarray:
+    """The command u giving steady bollard ``thrust`` [N]: the steady equations inverted.
+
+    s from F = ρ k_m k_r s|s|, the motor voltage from V = R i + k s with
+    k i = c s + k_q s|s|, then u from the ESC map (clipped to [−1, 1]). Exact for the
+    propeller model; table thrusters get 0 here (``Allocation.thrust_to_command`` reads
+    their tables).
+    """
+    f = np.asarray(thrust, dtype=float)
+    rho = np.where(f < 0, params.reverse, 1.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.sign(f) * np.sqrt(np.abs(f) / (rho * params.k_m * params.k_r))
+        current = ((params.damping + params.k_loss) * s + params.k_q * s * np.abs(s)) / (
+            params.constant
+        )
+        duty = (params.resistance * current + params.constant * s) / (params.gain * params.voltage)
+    band = params.dead_band
+    u = np.where(duty != 0, np.sign(duty) * (band + np.abs(duty) * (1.0 - band)), 0.0)
+    u = np.where(params.is_table | ~np.isfinite(u), 0.0, u)
+    return np.clip(u, -1.0, 1.0)
+
+
 @dataclass(frozen=True)
 class Allocation:
     """Thrust allocation at the vehicle's centre of gravity, body axes.
@@ -194,9 +222,25 @@ class Allocation:
     thrust_min: np.ndarray  # [N] largest reverse thrust per thruster (negative)
     curve_u: np.ndarray
     curve_thrust: np.ndarray  # [len(curve_u), n]
+    params: ThrusterParams | None = None  # the steady equations, inverted exactly
 
     def thrust_to_command(self, thrust: np.ndarray) -> np.ndarray:
-        """Command u per thruster giving ``thrust`` [N] at steady bollard (monotone curve).
+        """Command u per thruster giving ``thrust`` [N] at steady bollard.
+
+        Propeller thrusters: the steady equations inverted (``command_for_thrust``). Table
+        thrusters: their monotone curve, see ``_curve_command``.
+        """
+        wanted = np.atleast_1d(np.asarray(thrust, dtype=float))
+        if self.params is None:
+            return self._curve_command(wanted)
+        exact = command_for_thrust(self.params, wanted)
+        table = self.params.is_table
+        if not table.any():
+            return exact
+        return np.where(table, self._curve_command(wanted), exact)
+
+    def _curve_command(self, thrust: np.ndarray) -> np.ndarray:
+        """Command u per thruster giving ``thrust`` [N] on the steady bollard curve.
 
         Interpolated in sign(F)·√|F|, in which a propeller's F ∝ u|u| is a straight line
         (exact for the paper's model, smooth for others). Zero thrust is u = 0; a forward
@@ -229,7 +273,14 @@ class Allocation:
         return self.thrust_to_command(thrust / scale)
 
 
-RANK_TOL = 1e-6  # singular values below RANK_TOL·σ_max count as zero (rank, inverse)
+RANK_TOL = 1e-6  # singular values below RANK_TOL·σ_max count as zero (rank, condition)
+# Directions of the wrench space that B makes with less than WEAK·σ_max are left out of the
+# inverse B⁺: a demand there would spend the whole thrust budget on a fraction of a newton-
+# metre. On the standard BlueROV2 that is pitch (σ/σ_max = 1/87), made only by the
+# propellers' reaction torques and the 6 mm between the thrust plane and the CG; ArduSub's
+# mixer has no pitch on this frame either. Units: N and N·m, i.e. a 1 N force direction
+# against a lever of WEAK·√2 m ≈ 7 cm.
+WEAK = 0.05
 REACHABLE_MIN = 0.5  # an axis of which B can make less than this fraction is not controlled
 
 
@@ -270,11 +321,17 @@ def allocation(
     condition = (
         float(sv[0] / sv[-1]) if len(sv) == 6 and sv[-1] > RANK_TOL * sv[0] else float("inf")
     )
-    inverse = np.linalg.pinv(B, rcond=RANK_TOL)
+    # which axes B controls: those it makes at least REACHABLE_MIN of, weak directions left
+    # out; the inverse then solves the controlled rows exactly (least squares if coupled)
+    weak_inverse = np.linalg.pinv(B, rcond=WEAK)
+    reachable = np.clip(np.diag(B @ weak_inverse), 0.0, 1.0)
+    controlled = reachable >= REACHABLE_MIN
+    inverse = np.zeros((n, 6))
+    if controlled.any():
+        inverse[:, controlled] = np.linalg.pinv(B[controlled], rcond=RANK_TOL)
     thrust_max = curve.max(axis=0)
     thrust_min = curve.min(axis=0)
     wrench_max = np.zeros(6)
-    reachable = np.clip(np.diag(B @ inverse), 0.0, 1.0)
     for axis in range(6):
         if reachable[axis] < REACHABLE_MIN:
             continue  # e.g. pitch on a BlueROV2: any thrust for it is mostly surge
@@ -289,7 +346,17 @@ def allocation(
         if use and max(use) > 1e-9:
             wrench_max[axis] = 1.0 / max(use)
     return Allocation(
-        B, inverse, rank, condition, wrench_max, reachable, thrust_max, thrust_min, curve_u, curve
+        B,
+        inverse,
+        rank,
+        condition,
+        wrench_max,
+        reachable,
+        thrust_max,
+        thrust_min,
+        curve_u,
+        curve,
+        params,
     )
 
 

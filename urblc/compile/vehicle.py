@@ -132,6 +132,7 @@ def _thruster_params(thrusters: list[Thruster]) -> ThrusterParams:
         direction=np.array([float(t.direction) for t in thrusters], dtype=float),
         k_q=col(lambda t: t.propeller.k_q, 0.0),
         reverse=col(lambda t: t.propeller.reverse, 1.0),
+        symmetric=col(lambda t: t.propeller.advance_torque == "symmetric", False),
         dead_band=np.array([float(t.supply.dead_band) for t in thrusters], dtype=float),
         gain=np.array([float(t.supply.gain) for t in thrusters], dtype=float),
         tables=tables if any(t is not None for t in tables) else (),

@@ -9,12 +9,14 @@ t200:
   # Blue Robotics' public 16 V bollard data (urblc/data/t200_16V.csv): rms residuals
   # 0.83 % rpm, 0.62 % current, 0.77 % thrust (of full scale);
   # predicts 3.51 kgf at 12 V and 7.20 kgf at 20 V (Blue Robotics: 3.7, 6.7).
-  # Fixed, not fitted: k_r (the t200-scaled set), η (URBL), L, J (URBL), ESC gain 1.
+  # Fixed, not fitted: k_r (the t200-scaled set), η (URBL), L, ESC gain 1, and J
+  # (estimated: 76 mm propeller + magnet bell, see urblc/compile/thruster_fit.py).
   model: propeller
   motor: {resistance: 0.2853819072894274, inductance: 0.0001, constant: 0.024098232555116297}
   propeller: {k_m: 0.029810979833613915, k_r: 0.0125, k_loss: 4.5166699078138965e-05,
-              efficiency: 0.4, k_q: 4.1324867715163125e-06, reverse: 0.783442744151908}
-  rotor: {inertia: 1.0e-06, damping: 0.0}
+              efficiency: 0.4, k_q: 4.1324867715163125e-06, reverse: 0.783442744151908,
+              advance_torque: symmetric}
+  rotor: {inertia: 1.5e-05, damping: 0.0}
   supply: {voltage: 16.0, lag: 0.1, dead_band: 0.012855635822521888, gain: 1.0}
 # END t200
 
@@ -42,7 +44,8 @@ t200-scaled:
 # BEGIN t200-table-16v
 t200-table-16v:
   # Blue Robotics' 16 V bollard data (urblc/data/t200_16V.csv) as a thrust table:
-  # u = (PWM − 1500 µs) / 400 µs, thrust = kgf · 9.80665 N (written by tools/fit_t200.py)
+  # u = (PWM − 1500 µs) / 400 µs, thrust = kgf · 9.80665 N
+  # (written by tools/fit_t200.py)
   model: table
   supply: {voltage: 16.0, lag: 0.1}
   table:

@@ -179,10 +179,11 @@ class Stepper:
         np.abs(lin[self.r_kmw], out=tn[:n])
         tn[n:] = lin[self.r_kva]
         tn *= lin[self.r_slip2]
-        if p.has_reverse or p.has_kq or p.has_table:
+        if p.has_reverse or p.has_kq or p.has_table or p.has_symmetric:
             s = self.dir * y[6:nv]
-            if p.has_reverse:
-                tn *= np.tile(p.rho(s), 2)
+            if p.has_reverse or p.has_symmetric:
+                tn[:n] *= p.rho(s)
+                tn[n:] *= p.eta_factor(s, lin[self.r_va])
             if p.has_kq:
                 tn[n:] += self.kq * s * np.abs(s)
         sysm = self.system
@@ -229,8 +230,8 @@ class Stepper:
             winv = np.linalg.inv(np.eye(6) - GAMMA * h * self.system.body_jacobian_at(q, y[:6]))
         # per-thruster 2×2 blocks of W⁻¹ and the coupling of ω to ν
         s = self.dir * y[6:nv]
-        rho = p.rho(s)
-        one_a = one_a0 + a1 * rho * va
+        eta = p.eta_factor(s, va)
+        one_a = one_a0 + a1 * eta * va
         if p.has_kq:  # the k_q s|s| torque's exact −2 k_q |s|
             one_a = one_a + a_q * np.abs(s)
         inv_det = 1.0 / (one_a * one_b + cjcl)
@@ -238,7 +239,7 @@ class Stepper:
         Q = cj * inv_det
         R = one_a * inv_det
         S = cl * inv_det
-        cw = cw0 * rho * (slip - va)
+        cw = cw0 * eta * (slip - va)
         G = self.G
 
         def solve(r: np.ndarray) -> np.ndarray:

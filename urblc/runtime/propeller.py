@@ -51,6 +51,8 @@ class PropellerModel:
         self.has_table = bool(self.table.any())
         self.has_reverse = bool(np.any(p.reverse != 1.0))
         self.has_kq = bool(np.any(p.k_q != 0.0))
+        self.symmetric = p.symmetric.astype(bool)
+        self.has_symmetric = bool(self.symmetric.any())
         self.inv_L = np.where(self.table, 0.0, 1.0 / p.inductance)  # no motor on a table
         # v_a = G ν: velocity of each rotor centre along its axis (ν = body twist)
         rows = [np.r_[n, np.cross(r, n)] for n, r in zip(axes, positions, strict=True)]
@@ -72,6 +74,12 @@ class PropellerModel:
             return np.ones_like(s)
         return np.where(s < 0, self.reverse, 1.0)
 
+    def eta_factor(self, s: np.ndarray, va: np.ndarray) -> np.ndarray:
+        """ρ(s) σ of the η power term: σ = sign(v_a) for a symmetric one, 1 for URBL's."""
+        if not self.has_symmetric:
+            return self.rho(s)
+        return self.rho(s) * np.where(self.symmetric, np.sign(va), 1.0)
+
     def thrust(self, s: np.ndarray, va: np.ndarray, volt: np.ndarray) -> np.ndarray:
         """Thrust along each axis [N] (eq. 8; a table thruster: its table at V/V_s)."""
         out = self.rho(s) * self.km * np.abs(s) * (self.kr * s - va)
@@ -84,9 +92,9 @@ class PropellerModel:
         return table_thrust(self.params, volt / self.vsup)[1]
 
     def load_torque(self, s: np.ndarray, va: np.ndarray) -> np.ndarray:
-        """Water torque on each rotor, in s coordinates [N·m] (eq. 10 as URBL, + k_q s|s|)."""
+        """Water torque on each rotor, in s coordinates [N·m] (eq. 10, + k_q s|s|)."""
         return (
-            -self.rho(s) * self.km_eta * va * (self.kr * s - va)
+            -self.eta_factor(s, va) * self.km_eta * va * (self.kr * s - va)
             - self.kloss * s
             - self.kq * s * np.abs(s)
         )
@@ -101,5 +109,5 @@ class PropellerModel:
             self.d
             + self.kloss
             + 2.0 * self.kq * np.abs(s)
-            + self.rho(s) * self.km_eta * self.kr * va
+            + self.eta_factor(s, va) * self.km_eta * self.kr * va
         )

@@ -138,6 +138,13 @@ class Propeller(Frozen):
         description="thrust-coefficient factor for reverse rotation [1] (k_m ·= reverse when "
         "the rotor turns astern, in the thrust and the η power term); 1 = the paper's form",
     )
+    advance_torque: Literal["urbl", "symmetric"] = Field(
+        "urbl",
+        description="the η power term of eq. 10: urbl = −(k_m/η) v_a (k_r ω − v_a) as the "
+        "paper and URBL write it (astern while moving astern the water then drives the "
+        "rotor); symmetric = −(k_m/η) |v_a| (k_r ω − v_a): eq. 9's power balance in both "
+        "directions, the same windmilling either way",
+    )
 
 
 class Rotor(Frozen):

@@ -33,12 +33,10 @@ fossen:
   quadratic_damping: [18.18, 21.66, 36.99, 1.55, 1.55, 1.55]  # [N·s²/m², N·m·s²/rad²]
 
 defaults:
-  thruster:
+  thruster:                  # as vehicle.yaml: the fitted T200 on a 4S battery
     direction: 1
-    motor: {resistance: 0.2008, inductance: 1.0e-4, constant: 0.0308}
-    propeller: {k_m: 0.0316, k_r: 0.0125, k_loss: 0.00207, efficiency: 0.4}
-    rotor: {inertia: 1.0e-6, damping: 0.0}
-    supply: {voltage: 14.8, lag: 0.1}
+    preset: t200
+    supply: {voltage: 14.8}
 
 # buoyancy only: the drag is Fossen's
 links:

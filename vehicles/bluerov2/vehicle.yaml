@@ -8,22 +8,18 @@
 #                              that the vehicle is slightly positively buoyant (+0.19 kg).
 #   geometry, thruster poses . public Gazebo BlueROV2 models (see urdf/bluerov2.urdf, generated
 #                              by tools/make_bluerov2_urdf.py); numbering of the paper's Fig. 9.
-#   T200 motor/propeller ..... preset t200-scaled (urblc/data/thrusters.yaml): the paper's model
-#                              (section 2.3) with constants scaled to the real T200 from Blue
-#                              Robotics' 16 V bollard data (full forward at 1900 µs: 3465 rpm,
-#                              24.3 A, 5.25 kgf), assuming 270 W of the 389 W reach the shaft and
-#                              zero thrust at 4.5 m/s advance:
-#                                k_m·k_r = F/ω² = 3.95e-4 kg·m, k_r = 4.5 m/s / 361 rad/s,
-#                                k_loss = 270 W / ω² , k = k_loss·ω / i, R = (16 V − k ω) / i.
-#                              URBL's own T200 record (preset t200-urbl: k = 1 V·s/rad, k_r = 1 m,
-#                              k_loss = 1) spins the rotor at 12 rad/s, so its load torques are
-#                              ~30 times a real T200's and would roll the vehicle over; its rotor
-#                              inertia (1e-6 kg·m²), efficiency (0.4), 14.8 V supply and 0.1 s
-#                              command lag are kept. Inductance 1e-4 H (a T200 winding is tens
-#                              of µH; URBL's 0.077 H would add a second lag). The least-squares
-#                              fit to the whole curve is preset t200 (docs/thrusters.md); it is
-#                              not yet the default: its ω|ω| torque on URBL's 1e-6 kg·m² rotor
-#                              breaks the integrator's second order at fixed 10-40 ms steps.
+#   T200 motor/propeller ..... preset t200 (urblc/data/thrusters.yaml, docs/thrusters.md): the
+#                              paper's motor + propeller model (section 2.3) extended with a
+#                              quadratic propeller torque k_q ω|ω|, a reverse-thrust factor and the
+#                              ESC's dead band, least-squares fitted to Blue Robotics' 16 V
+#                              bollard data (rpm, current and thrust together; rms residuals
+#                              < 1 % of full scale); it predicts 3.5 kgf at 12 V and 7.2 kgf at
+#                              20 V (Blue Robotics: 3.7 and 6.7). Supplied here at 14.8 V (a 4S
+#                              battery, as URBL). Rotor + propeller inertia 1.5e-5 kg·m²
+#                              (estimated; URBL's 1e-6 is a placeholder). The paper's form with
+#                              hand-scaled constants is preset t200-scaled; URBL's own T200 record
+#                              (k = 1 V·s/rad, k_r = 1 m, k_loss = 1: the rotor spins at 12 rad/s
+#                              and its load torques are ~30 times a real T200's) is t200-urbl.
 #   drag ..................... areas: mean of each part's three projected areas (from its
 #                              shape). ν = 115 N·s/m³ for every part, chosen so that the vehicle's
 #                              aggregated translational damping (ν·ΣA ≈ 31 N·s/m) equals the
@@ -54,7 +50,8 @@ defaults:
     rotational_drag: 0.1     # k [N·m·s/rad]
   thruster:
     direction: 1
-    preset: t200-scaled       # urblc/data/thrusters.yaml (the fitted set is preset t200)
+    preset: t200             # the fitted T200 (urblc/data/thrusters.yaml)
+    supply: {voltage: 14.8}  # [V] 4S battery (the preset's lag and ESC dead band kept)
 
 links:
   # HDPE frame, 970 kg/m³
