@@ -181,6 +181,8 @@ def test_build_prints_summary(build_result: Result, bluerov2: CompiledVehicle) -
     assert f"{bluerov2.net_buoyancy:+.3f} N" in buoyancy
     assert any(line.strip().startswith("rank 6, condition number") for line in lines)
     assert "thrust allocation B" in text
+    models = next(line for line in lines if line.strip().startswith("thrusters "))
+    assert "t1, t2, t3, t4, t5, t6: motor + propeller, ω|ω| torque, reverse 0.78" in models
     assert build_result.stderr == ""
 
 

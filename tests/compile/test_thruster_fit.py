@@ -124,6 +124,9 @@ def test_table_thruster_steady_thrust_is_the_table(tmp_path):
     u = alloc.thrust_to_command(np.array([0.5 * alloc.thrust_max[0]]))
     f = steady_bollard(vehicle.thrusters, u)["thrust"][0]
     assert f == pytest.approx(0.5 * alloc.thrust_max[0], rel=1e-3)
+    from urblc.compile.summary import thruster_models
+
+    assert thruster_models(vehicle) == ["t1: table of 201 points, 16 V supply, lag 0.1 s"]
 
 
 def test_a_table_thruster_flies_in_the_stepper_with_no_rotor(tmp_path):

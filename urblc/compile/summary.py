@@ -57,6 +57,29 @@ def warnings(vehicle: CompiledVehicle) -> list[str]:
     return out
 
 
+def thruster_models(vehicle: CompiledVehicle) -> list[str]:
+    """One line per group of thrusters with the same model: what each one is."""
+    p = vehicle.thrusters
+    groups: dict[str, list[str]] = {}
+    for j, name in enumerate(vehicle.thruster_names):
+        if p.is_table[j]:
+            text = f"table of {len(p.tables[j].command)} points"
+        else:
+            parts = ["motor + propeller"]
+            parts.append("ω|ω| torque" if p.k_q[j] > 0 else "paper's linear torque")
+            if p.reverse[j] != 1.0:
+                parts.append(f"reverse {p.reverse[j]:.2f}")
+            if p.symmetric[j]:
+                parts.append("symmetric η term")
+            if p.dead_band[j] > 0:
+                parts.append(f"dead band {100 * p.dead_band[j]:.1f} %")
+            parts.append(f"J {p.inertia[j]:.2g} kg·m²")
+            text = ", ".join(parts)
+        text += f", {p.voltage[j]:g} V supply, lag {p.lag[j]:g} s"
+        groups.setdefault(text, []).append(name)
+    return [f"{', '.join(names)}: {text}" for text, names in groups.items()]
+
+
 def linear_damping(vehicle: CompiledVehicle) -> np.ndarray:
     """6×6 linear damping at the root: the field's drag plus Fossen's D_l."""
     if vehicle.fossen is None:
@@ -92,6 +115,7 @@ def summary(vehicle: CompiledVehicle) -> dict[str, Any]:
         if vehicle.fossen is None
         else vehicle.fossen.quadratic_damping.tolist(),
         "thrusters": vehicle.thruster_names,
+        "thruster_models": thruster_models(vehicle),
         "allocation_matrix": alloc.matrix.tolist(),
         "allocation_rank": alloc.rank,
         "allocation_condition": alloc.condition if np.isfinite(alloc.condition) else None,
@@ -136,6 +160,8 @@ def format_summary(vehicle: CompiledVehicle) -> str:
         lines.append(f"  quadratic damping   ({quad}) N·s²/m², N·m·s²/rad² (Fossen)")
     if vehicle.thruster_names:
         names = vehicle.thruster_names
+        for k, text in enumerate(s["thruster_models"]):
+            lines.append(("  thrusters           " if k == 0 else " " * 22) + text)
         lines.append("  thrust allocation B: thrust [N] -> wrench at the CG, body axes (FLU)")
         lines.append("           " + "".join(f"{name:>9}" for name in names))
         for i, (axis, unit) in enumerate(zip(AXES, UNITS, strict=True)):
