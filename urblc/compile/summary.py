@@ -62,8 +62,9 @@ def thruster_models(vehicle: CompiledVehicle) -> list[str]:
     p = vehicle.thrusters
     groups: dict[str, list[str]] = {}
     for j, name in enumerate(vehicle.thruster_names):
-        if p.is_table[j]:
-            text = f"table of {len(p.tables[j].command)} points"
+        table = p.tables[j]
+        if table is not None:
+            text = f"table of {len(table.command)} points"
         else:
             parts = ["motor + propeller"]
             parts.append("ω|ω| torque" if p.k_q[j] > 0 else "paper's linear torque")
