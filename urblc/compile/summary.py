@@ -62,7 +62,7 @@ def thruster_models(vehicle: CompiledVehicle) -> list[str]:
     p = vehicle.thrusters
     groups: dict[str, list[str]] = {}
     for j, name in enumerate(vehicle.thruster_names):
-        table = p.tables[j]
+        table = p.tables[j] if p.tables else None
         if table is not None:
             text = f"table of {len(table.command)} points"
         else:
