@@ -32,20 +32,26 @@ PROFILES = ["forward", "composite"]
 
 
 def per_call(fn, number: int = 20000) -> float:
-    """Median over 5 repeats of the time per call [µs]."""
-    return float(np.median(timeit.repeat(fn, number=number, repeat=5))) / number * 1e6
+    """Best of 7 repeats of the time per call [µs] (this machine's speed drifts)."""
+    return min(timeit.repeat(fn, number=number, repeat=7)) / number * 1e6
 
 
-def fly(vehicle, name: str):
-    profile = find_profile(vehicle, name)
-    timing = Timing.for_vehicle(vehicle)
-    source = ProfileSource(profile, vehicle, timing.control_period, profile.duration)
-    best, traj = float("inf"), None
-    for _ in range(5):
-        start = time.perf_counter()
-        traj = simulate(vehicle, source, profile.duration, timing)
-        best = min(best, time.perf_counter() - start)
-    return profile.duration / best, traj
+def fly_both(builds: list, name: str, repeat: int = 7) -> list[tuple[float, object]]:
+    """[x real time] and trajectory of each build, runs interleaved, best of `repeat`.
+
+    Interleaving keeps a slow spell of the machine from landing on one build only.
+    """
+    profile = find_profile(builds[0], name)
+    best = [float("inf")] * len(builds)
+    trajs: list[object] = [None] * len(builds)
+    for _ in range(repeat):
+        for i, vehicle in enumerate(builds):
+            timing = Timing.for_vehicle(vehicle)
+            source = ProfileSource(profile, vehicle, timing.control_period, profile.duration)
+            start = time.perf_counter()
+            trajs[i] = simulate(vehicle, source, profile.duration, timing)
+            best[i] = min(best[i], time.perf_counter() - start)
+    return [(profile.duration / b, t) for b, t in zip(best, trajs, strict=True)]
 
 
 def costs(vehicle) -> tuple[float, float, float]:
@@ -73,31 +79,27 @@ def main() -> None:
         "| vehicle | build | acceleration [µs] | derivative [µs] | step [µs] |",
         "|---|---|---|---|---|",
     ]
-    runs = []
+    rows = []
     for name in ("bluerov2", "bluerov2/fossen"):
         full = compile_path(vehicle_path(name))
-        for label, vehicle in (("multibody", full), ("lumped", lump(full))):
+        builds = [full, lump(full)]
+        for label, vehicle in zip(("multibody", "lumped"), builds, strict=True):
             acc, rhs, step = costs(vehicle)
             lines.append(f"| {name} | {label} | {acc:.1f} | {rhs:.1f} | {step:.0f} |")
-            for profile in PROFILES:
-                speed, traj = fly(vehicle, profile)
-                runs.append((name, profile, label, speed, traj))
+        for profile in PROFILES:
+            (s_full, t_full), (s_lumped, t_lumped) = fly_both(builds, profile)
+            diff = np.abs(t_full.q[:, :3] - t_lumped.q[:, :3]).max()  # type: ignore[attr-defined]
+            rows.append(
+                f"| {name} | {profile} | {s_full:.0f} | {s_lumped:.0f} | "
+                f"{s_lumped / s_full:.2f} | {diff:.1e} |"
+            )
     lines += [
         "",
         "| vehicle | profile | multibody [x real time] | lumped [x real time] | speed-up"
         " | max position difference [m] |",
         "|---|---|---|---|---|---|",
     ]
-    for i in range(0, len(runs), 2 * len(PROFILES)):
-        block = runs[i : i + 2 * len(PROFILES)]
-        for k in range(len(PROFILES)):
-            (name, profile, _, s_full, t_full) = block[k]
-            (_, _, _, s_lumped, t_lumped) = block[k + len(PROFILES)]
-            diff = np.abs(t_full.q[:, :3] - t_lumped.q[:, :3]).max()
-            lines.append(
-                f"| {name} | {profile} | {s_full:.0f} | {s_lumped:.0f} | "
-                f"{s_lumped / s_full:.2f} | {diff:.1e} |"
-            )
+    lines += rows
     lines += [
         "",
         "Pinocchio merges the URDF's fixed links into the root body when it loads the URDF, and",
