@@ -482,10 +482,10 @@ def test_demand_and_thruster_commands_fly_and_publish_odometry(
     result = ros.read_probe(probe, folder / "odom.json")
     ran(run, "urblc run --control")
     data = read_csv(folder / "out.csv")
-    end = {key: data[key][-1] for key in ("x", "y", "z")}
+    end = {key: data[key][-1] - data[key][0] for key in ("x", "y", "z")}
     others = max(abs(v) for key, v in end.items() if key != axis)
     assert sign * end[axis] > 0.3 and abs(end[axis]) > others, f"ended at {end} m"
     odom = result["odom"]
     assert len(odom) >= 30, f"only {len(odom)} odometry messages"
     column = {"x": 3, "y": 4, "z": 5}[axis]
-    assert sign * odom[-1][column] > 0.2
+    assert sign * (odom[-1][column] - odom[0][column]) > 0.2

@@ -140,7 +140,7 @@ def test_xbox_log_at_rest_gives_no_motion(bluerov2: CompiledVehicle, tmp_path: P
     assert np.array_equal(traj.q, drift.q)
     # it only rises, at net buoyancy over drag
     assert bluerov2.net_buoyancy > 0
-    x, y, z = traj.q[-1, :3]
+    x, y, z = traj.q[-1, :3] - traj.q[0, :3]
     assert z > 0.05 and abs(x) < 1e-3 * z and abs(y) < 1e-3 * z
     w = (traj.q[-1, 2] - traj.q[-21, 2]) / (traj.time[-1] - traj.time[-21])
     assert w == pytest.approx(bluerov2.net_buoyancy / bluerov2.damping[2, 2], rel=1e-3)

@@ -24,11 +24,18 @@ def _fossen_terms() -> FossenTerms:
     )
 
 
+DEEP = {"surface": None, "floor": None}  # the bundled vehicle has both
 WATERS = {
-    "deep still water": {},
-    "a current": {"current": np.array([0.3, -0.2, 0.1])},
-    "a free surface": {"surface": 0.0},
+    "deep still water": DEEP,
+    "a current": {**DEEP, "current": np.array([0.3, -0.2, 0.1])},
+    "a free surface": {**DEEP, "surface": 0.0},
+    "a surface and a sea floor in a current": {  # the floor reaches about half the states
+        "surface": 0.0,
+        "floor": -0.25,
+        "current": np.array([0.3, -0.2, 0.1]),
+    },
     "Fossen terms in a current": {
+        **DEEP,
         "fossen": _fossen_terms(),
         "current": np.array([0.3, -0.2, 0.1]),
     },
@@ -65,7 +72,8 @@ CASES = [(water, False) for water in WATERS] + [("deep still water", True), ("a 
 
 @pytest.mark.parametrize(("water", "new_terms"), CASES)
 def test_fused_rhs_matches_the_plain_equations(bluerov2, water, new_terms):
-    """On random states (depths within the surface's reach, all attitudes, any command)."""
+    """On random states (depths within the surface's and the floor's reach, all attitudes,
+    any command)."""
     vehicle = dataclasses.replace(bluerov2, **WATERS[water])
     if new_terms:
         vehicle = with_new_thruster_terms(vehicle)

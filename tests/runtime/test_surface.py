@@ -87,5 +87,5 @@ def test_the_surface_survives_the_build_artifact(bluerov2, tmp_path):
 
     save(dataclasses.replace(bluerov2, surface=-2.5), tmp_path / "s.urblc")
     assert load(tmp_path / "s.urblc").surface == -2.5
-    save(bluerov2, tmp_path / "d.urblc")
+    save(dataclasses.replace(bluerov2, surface=None), tmp_path / "d.urblc")
     assert load(tmp_path / "d.urblc").surface is None

@@ -479,6 +479,26 @@ LOAD_CASES = [
     ),
     pytest.param(
         Bad(
+            edit("  gravity: 9.81\n", "  gravity: 9.81\n  depth: 30.0\n"),
+            "water",
+            re.escape(
+                "'depth' is measured from the surface: give 'surface' (its height z [m]) too"
+            ),
+            at="water:",
+        ),
+        id="depth-without-surface",
+    ),
+    pytest.param(
+        Bad(
+            edit("  gravity: 9.81\n", "  gravity: 9.81\n  surface: 0.0\n  depth: -5\n"),
+            "water.depth",
+            re.escape("Input should be greater than 0 (got -5)"),
+            at="depth: -5",
+        ),
+        id="negative-depth",
+    ),
+    pytest.param(
+        Bad(
             edit("density: 970.0", "density: .nan"),
             "links.bottom_plate.density",
             re.escape("Input should be a finite number (got nan)"),
@@ -841,6 +861,19 @@ COMPILE_CASES = [
             at="thruster_7",
         ),
         id="thruster-link-not-in-urdf",
+    ),
+    pytest.param(
+        Bad(
+            edit("  gravity: 9.81\n", "  gravity: 9.81\n  surface: 0.0\n  depth: 10.0\n")
+            + "initial:\n  position: [0, 0, -12.5]\n",
+            "initial.position",
+            re.escape(
+                "the run would start at z = -12.5 m, under the sea floor at z = -10 m "
+                "(water.surface − water.depth); start higher or give a larger water.depth"
+            ),
+            at="position: [0, 0, -12.5]",
+        ),
+        id="start-under-the-floor",
     ),
 ]
 

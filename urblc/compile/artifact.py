@@ -23,7 +23,8 @@ from urblc.compile.vehicle import CompiledVehicle
 from urblc.errors import ArtifactError
 
 FORMAT = "urblc-artifact"
-VERSION = 3  # 2: current, surface, drag tensors; 3: Fossen, lumped, k_q, reverse, ESC, tables
+VERSION = 4  # 2: current, surface, drag tensors; 3: Fossen, lumped, k_q, reverse, ESC, tables;
+# 4: sea floor
 
 
 def save(vehicle: CompiledVehicle, path: Path) -> None:
@@ -39,6 +40,7 @@ def save(vehicle: CompiledVehicle, path: Path) -> None:
         "source": vehicle.source,
         "profiles_dir": vehicle.profiles_dir,
         "surface": vehicle.surface,
+        "floor": vehicle.floor,
         "fossen": None if vehicle.fossen is None else {"coriolis": vehicle.fossen.coriolis},
         "lumped": vehicle.lumped is not None,
         "joystick": vehicle.joystick,
@@ -60,6 +62,7 @@ def save(vehicle: CompiledVehicle, path: Path) -> None:
         "buoyancy": vehicle.buoyancy,
         "cg": vehicle.cg,
         "current": vehicle.current,
+        "contact_points": vehicle.contact_points,
         "thruster_axes": vehicle.thruster_axes,
         "thruster_positions": vehicle.thruster_positions,
         "initial_position": vehicle.initial_position,
@@ -122,6 +125,7 @@ def _check_arrays(arrays: dict[str, np.ndarray], header: dict) -> None:
         "link_table": (links, 18),
         **{f"thruster_{name}": (n,) for name in ThrusterParams.FIELDS},
         "thruster_tables": (arrays["thruster_tables"].shape[0], 4),
+        "contact_points": (arrays["contact_points"].shape[0], 3),
     }
     fossen = header["fossen"]
     if fossen is not None and not (
@@ -146,9 +150,10 @@ def _check_arrays(arrays: dict[str, np.ndarray], header: dict) -> None:
     for key, value in header["scalars"].items():
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise ValueError(f"header scalar {key} is {value!r}, expected a number")
-    surface = header["surface"]
-    if surface is not None and (isinstance(surface, bool) or not isinstance(surface, int | float)):
-        raise ValueError(f"header surface is {surface!r}, expected a number or null")
+    for key in ("surface", "floor"):
+        value = header[key]
+        if value is not None and (isinstance(value, bool) or not isinstance(value, int | float)):
+            raise ValueError(f"header {key} is {value!r}, expected a number or null")
     for key in ("name", "description", "source", "profiles_dir"):
         if not isinstance(header[key], str):
             raise ValueError(f"header {key} is {header[key]!r}, expected text")
@@ -249,6 +254,8 @@ def load(path: Path) -> CompiledVehicle:
             gravity=scalars["gravity"],
             current=arrays["current"],
             surface=header["surface"],
+            floor=header["floor"],
+            contact_points=arrays["contact_points"],
             links=links,
             unmodelled_links=header["unmodelled_links"],
             damping=arrays["damping"],
@@ -276,6 +283,7 @@ def load(path: Path) -> CompiledVehicle:
         raise
     except (
         KeyError,
+        IndexError,
         ValueError,
         TypeError,
         AttributeError,

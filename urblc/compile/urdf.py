@@ -6,7 +6,8 @@ into the free-flyer root); thruster rotors are added by the compiler from the ov
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import itertools
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -32,6 +33,32 @@ class UrdfInfo:
     robot_name: str
     root_link: str
     links: dict[str, LinkInertial]
+    # per link, points of its <collision> shapes in the link frame [m] (see ``shape_points``)
+    collisions: dict[str, np.ndarray] = field(default_factory=dict)
+
+
+RING = 8  # points on each end circle of a cylinder
+
+
+def shape_points(geometry) -> np.ndarray | None:
+    """Points that bound one collision shape, in its own frame: where it can touch a floor.
+
+    A box's 8 corners; a cylinder's two end circles, RING points each (a flat floor meets
+    it at a rim point: within r (1 − cos(π/RING)) = 8 % of r); a sphere's 6 poles. None
+    for a mesh (its bounds need the mesh file).
+    """
+    if geometry.box is not None:
+        half = 0.5 * np.asarray(geometry.box.size, dtype=float)
+        return np.array(list(itertools.product(*[(-h, h) for h in half])))
+    if geometry.cylinder is not None:
+        r, end = float(geometry.cylinder.radius), 0.5 * float(geometry.cylinder.length)
+        angle = 2 * np.pi * np.arange(RING) / RING
+        ring = np.column_stack((r * np.cos(angle), r * np.sin(angle)))
+        return np.vstack([np.column_stack((ring, np.full(RING, z))) for z in (-end, end)])
+    if geometry.sphere is not None:
+        r = float(geometry.sphere.radius)
+        return np.vstack((r * np.eye(3), -r * np.eye(3)))
+    return None
 
 
 def read_urdf(path: Path) -> UrdfInfo:
@@ -89,13 +116,22 @@ def read_urdf(path: Path) -> UrdfInfo:
     if len(roots) != 1:
         raise SpecError(path, None, f"URDF must have exactly one root link, found {roots}")
     links: dict[str, LinkInertial] = {}
+    collisions: dict[str, np.ndarray] = {}
     for link in robot.links:
         if link.inertial is None:
             links[link.name] = LinkInertial(0.0, np.zeros(3))
         else:
             origin = np.eye(4) if link.inertial.origin is None else link.inertial.origin
             links[link.name] = LinkInertial(float(link.inertial.mass), np.array(origin[:3, 3]))
-    return UrdfInfo(path, text, robot.name, roots[0], links)
+        points = []
+        for collision in link.collisions:
+            local = shape_points(collision.geometry)
+            if local is not None:
+                pose = np.eye(4) if collision.origin is None else collision.origin
+                points.append(local @ pose[:3, :3].T + pose[:3, 3])
+        if points:
+            collisions[link.name] = np.vstack(points)
+    return UrdfInfo(path, text, robot.name, roots[0], links, collisions)
 
 
 def _check_structure(path: Path, root) -> None:

@@ -8,6 +8,7 @@ rotors spin.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -18,6 +19,7 @@ from urblc.compile.fossen import FossenTerms, fossen_terms
 from urblc.compile.hydro import LinkField, buoyancy_matrix, centre_of_buoyancy, damping_matrix
 from urblc.compile.lumped import LumpedBody
 from urblc.compile.thrusters import Allocation, ThrusterParams, ThrusterTable, allocation
+from urblc.errors import SpecError
 
 if TYPE_CHECKING:  # the schema (pydantic models) is not needed to run an artifact
     from urblc.schema.vehicle import LoadedVehicle, Thruster
@@ -60,6 +62,9 @@ class CompiledVehicle:
     # one rigid body with rotor spins as states (``urblc.compile.lumped``); None: the
     # multibody model (root + one revolute joint per rotor)
     lumped: LumpedBody | None = None
+    floor: float | None = None  # [m] height of the sea floor (None: no floor)
+    # points where the vehicle can touch the floor, root frame [m] (``contact_points``)
+    contact_points: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     allocation: Allocation = field(init=False)
 
     def __post_init__(self) -> None:
@@ -146,6 +151,26 @@ def _area_tensor(area, rotation: np.ndarray) -> np.ndarray:
     return float(area) * np.eye(3)
 
 
+def contact_points(model, info, links: list[LinkField]) -> np.ndarray:
+    """Where the vehicle can touch a floor, root frame [m].
+
+    The points of every link's URDF collision shapes (``urblc.compile.urdf.shape_points``);
+    a modelled link without such shapes stands on the corners of the cube of its volume
+    around its centre of buoyancy, the body the free surface sees.
+    """
+    import pinocchio as pin
+
+    points = []
+    for name, local in info.collisions.items():
+        X = model.frames[model.getFrameId(name, pin.FrameType.BODY)].placement
+        points.append(local @ X.rotation.T + X.translation)
+    for link in links:
+        if link.name not in info.collisions and link.volume > 0:
+            corners = np.array(list(itertools.product((-0.5, 0.5), repeat=3)))
+            points.append(link.cob + np.cbrt(link.volume) * corners)
+    return np.vstack(points) if points else np.zeros((0, 3))
+
+
 def compile_vehicle(loaded: LoadedVehicle) -> CompiledVehicle:
     """Validate the overlay against the URDF and build the model and its force terms."""
     import pinocchio as pin
@@ -209,6 +234,22 @@ def compile_vehicle(loaded: LoadedVehicle) -> CompiledVehicle:
     cg = np.array(pin.centerOfMass(model, data, q0))
     mass = float(data.mass[0])
 
+    floor, contacts = None, np.zeros((0, 3))
+    if spec.water.depth is not None:
+        contacts = contact_points(model, info, links)
+        assert spec.water.surface is not None  # the schema asks for both
+        floor = spec.water.surface - spec.water.depth
+        start = spec.initial.position[2]
+        if start < floor:
+            raise SpecError(
+                loaded.path,
+                "initial.position",
+                f"the run would start at z = {start:g} m, under the sea floor at z = "
+                f"{floor:g} m (water.surface − water.depth); start higher or give a larger "
+                "water.depth",
+                lines.line_of(("initial", "position")),
+            )
+
     sim = spec.simulation
     return CompiledVehicle(
         name=spec.name,
@@ -241,6 +282,8 @@ def compile_vehicle(loaded: LoadedVehicle) -> CompiledVehicle:
         profiles_dir=str(loaded.profiles_dir),
         joystick=spec.joystick.mapping(),
         fossen=fossen_terms(spec.fossen) if spec.fossen is not None else None,
+        floor=floor,
+        contact_points=contacts,
     )
 
 

@@ -51,6 +51,11 @@ class System:
 
             self.surface = FreeSurface(vehicle, vehicle.surface)
             buoyancy = np.zeros_like(buoyancy)
+        self.seabed = None
+        if vehicle.floor is not None:  # links that reach the floor rest on it
+            from urblc.runtime.seabed import Seabed
+
+            self.seabed = Seabed(vehicle, vehicle.floor)
         self.fossen = None
         damping = vehicle.damping
         if vehicle.fossen is not None:  # its linear damping joins the field's
@@ -152,6 +157,10 @@ class System:
             wrench = wrench + force.wrench(rel, up, t)
         if self.surface is not None:
             wrench = wrench + self.surface.wrench(q[2], up)
+        if self.seabed is not None:
+            contact = self.seabed.contact(q[2], up, nu)
+            if contact is not None:
+                wrench = wrench + contact[0]
         if self.fossen is not None:
             wrench = wrench + self.fossen.wrench(rel, self.flow_in_body(q))
         if self.lumped is not None:  # the multibody's gravity, folded like buoyancy
@@ -194,12 +203,31 @@ class System:
         return out
 
     def body_jacobian_at(self, q: np.ndarray, nu: np.ndarray) -> np.ndarray:
-        """∂ν̇/∂ν of the damping at this state: the constant part plus quadratic damping."""
-        if self.fossen is None or not self.fossen.has_quadratic:
+        """∂ν̇/∂ν of the damping at this state.
+
+        The constant part, plus Fossen's quadratic damping and the sea floor's damper and
+        friction where they act.
+        """
+        quadratic = self.fossen is not None and self.fossen.has_quadratic
+        contact = None
+        if self.seabed is not None:
+            contact = self.seabed.contact(float(q[2]), self.up_in_body(q), nu)
+        if not quadratic and contact is None:
             return self.body_jacobian
-        rel = self.relative_twist(q, nu)
-        damping = sum((f.damping for f in self.forces), np.zeros((6, 6)))
-        return np.linalg.solve(self.body_mass, self.fossen.quadratic_jacobian(rel) - damping)
+        jacobian = -sum((f.damping for f in self.forces), np.zeros((6, 6)))
+        if quadratic:
+            assert self.fossen is not None
+            jacobian = jacobian + self.fossen.quadratic_jacobian(self.relative_twist(q, nu))
+        if contact is not None:
+            jacobian = jacobian - contact[1]
+        return np.linalg.solve(self.body_mass, jacobian)
+
+    def varying_jacobian(self, q: np.ndarray) -> bool:
+        """Whether ``body_jacobian_at`` differs from the constant ``body_jacobian`` here."""
+        if self.fossen is not None and self.fossen.has_quadratic:
+            return True
+        seabed = self.seabed
+        return seabed is not None and seabed.touching(float(q[2]), self.up_in_body(q))
 
     # --- outputs --------------------------------------------------------------------------
     def thruster_outputs(self, q: np.ndarray, y: np.ndarray) -> dict[str, np.ndarray]:

@@ -104,6 +104,7 @@ class Stepper:
         self.L = L
         self.has_current = system.varying_current or bool(np.any(system.flow != 0.0))
         self.varying_body = system.fossen is not None and system.fossen.has_quadratic
+        self.has_seabed = system.seabed is not None
         # tau += N @ [thrust; k_m/η v_a slip]
         N = np.zeros((nv, 2 * n))
         N[:6, :n] = p.Bt[:, :n]
@@ -196,6 +197,10 @@ class Stepper:
             tau = lin[:nv] + self.N @ tn
         if sysm.surface is not None:
             tau[:6] += sysm.surface.wrench(float(q[2]), z[ny : ny + 3])
+        if sysm.seabed is not None:
+            contact = sysm.seabed.contact(float(q[2]), z[ny : ny + 3], y[:6])
+            if contact is not None:
+                tau[:6] += contact[0]
         if sysm.fossen is not None:
             flow = z[ny + 3 : ny + 6]
             rel = y[:6].copy()
@@ -226,7 +231,8 @@ class Stepper:
         p = self.prop
         target = p.target(u)
         f0, va, slip = self.rhs(q, y, target)
-        if self.varying_body:  # quadratic damping: W's body block at this state
+        if self.varying_body or (self.has_seabed and self.system.varying_jacobian(q)):
+            # quadratic damping, the sea floor: W's body block at this state
             winv = np.linalg.inv(np.eye(6) - GAMMA * h * self.system.body_jacobian_at(q, y[:6]))
         # per-thruster 2×2 blocks of W⁻¹ and the coupling of ω to ν
         s = self.dir * y[6:nv]

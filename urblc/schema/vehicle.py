@@ -64,6 +64,20 @@ class Water(Frozen):
         "the first and after the last, sampled once per control period); drag and "
         "propellers see the vehicle's velocity relative to it",
     )
+    depth: Positive | None = Field(
+        None,
+        description="depth of the water under the surface [m]: the sea floor is at height "
+        "surface − depth, and the vehicle rests on it where its collision shapes reach it "
+        "(a stiff bed with friction); null: no floor",
+    )
+
+    @model_validator(mode="after")
+    def _floor_under_a_surface(self) -> Water:
+        if self.depth is not None and self.surface is None:
+            raise ValueError(
+                "'depth' is measured from the surface: give 'surface' (its height z [m]) too"
+            )
+        return self
 
     @field_validator("current")
     @classmethod

@@ -20,6 +20,8 @@ profiles: profiles
 water:
   density: 1000.0   # [kg/m³] fresh water
   gravity: 9.81     # [m/s²]
+  surface: 0.0      # [m] the free surface is the world's z = 0 ...
+  depth: 30.0       # [m] ... over a sea floor 30 m down (a harbour; null: no floor)
 
 fossen:
   frame: frd
@@ -90,3 +92,6 @@ simulation:
   control_period: 0.02  # [s] commands sampled at 50 Hz
   output_period: 0.1    # [s] CSV rows at 10 Hz (interpolated between steps)
   tolerance: 3.0e-4     # local error per step
+
+initial:
+  position: [0.0, 0.0, -20.0]  # [m] runs start 20 m down, 10 m off the floor, at rest

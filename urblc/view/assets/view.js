@@ -104,7 +104,8 @@
   scene.add(camera);
   const headlight = new THREE.DirectionalLight(0xffffff, 1.6);
   headlight.position.set(0.4, 1, 1);
-  camera.add(headlight); // lights what the camera looks at
+  headlight.target.position.set(0, 0, -1); // in front of the camera, wherever it is (the
+  camera.add(headlight, headlight.target); // default target, the world origin, is not)
   scene.add(new THREE.HemisphereLight(0xffffff, 0x506070, 1.5));
   const sun = new THREE.DirectionalLight(0xffffff, 0.8);
   sun.position.set(1, 2, 4);
