@@ -179,6 +179,10 @@ def test_build_prints_summary(build_result: Result, bluerov2: CompiledVehicle) -
     assert f"{bluerov2.mass:.4f} kg" in mass
     buoyancy = next(line for line in lines if line.strip().startswith("net buoyancy"))
     assert f"{bluerov2.net_buoyancy:+.3f} N" in buoyancy
+    water = next(line for line in lines if line.strip().startswith("water"))
+    assert water.split(None, 1)[1] == (
+        "surface at z = 0 m, floor 30 m below it (320 contact points), no current"
+    )
     assert any(line.strip().startswith("rank 6, condition number") for line in lines)
     assert "thrust allocation B" in text
     models = next(line for line in lines if line.strip().startswith("thrusters "))

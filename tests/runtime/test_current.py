@@ -88,3 +88,17 @@ def test_a_current_series_must_run_forward_in_time(tmp_path):
             {"density": 1000.0},
             water={"current": [[1.0, 0, 0, 0], [0.5, 1, 0, 0]]},
         )
+
+
+def test_the_build_summary_names_the_water(bluerov2):
+    from urblc.compile.summary import water
+
+    deep = dataclasses.replace(bluerov2, surface=None, floor=None)
+    assert water(deep) == "no surface (deep water), no current"
+    steady = dataclasses.replace(deep, current=np.array([0.3, 0.0, -0.05]))
+    assert water(steady) == "no surface (deep water), current (0.3, 0, -0.05) m/s"
+    series = dataclasses.replace(bluerov2, current=np.array([[0, 0, 0, 0], [10, 0.5, 0, 0.0]]))
+    assert water(series) == (
+        "surface at z = 0 m, floor 30 m below it (320 contact points), "
+        "current: a time series of 2 rows"
+    )

@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 from urblc.resolve import find_profile
-from urblc.runtime.commands import ProfileSource
+from urblc.runtime.commands import ConstantSource, ProfileSource
 from urblc.runtime.recorder import write_csv
 from urblc.runtime.simulate import simulate
 from urblc.view.html import design_view, playback_view, write_html
@@ -250,3 +250,25 @@ def test_playback_plays_on_open(pages, artefacts):
     state = open_page(pages["playback"], "speed=4", artefacts / "playback-playing.png")["state"]
     assert state["speed"] == 4 and state["errors"] == []
     assert state["time"] > 0.5
+
+
+def sand_pixels(image: np.ndarray) -> int:
+    """The sea floor's colour (0xb89a64 at 55 % over the background)."""
+    r, g, b = (image[..., k].astype(int) for k in range(3))
+    return int(np.sum((r > g + 8) & (g > b + 8) & (r > 150) & (b < 170)))
+
+
+def test_a_run_on_the_sea_floor_draws_the_floor_not_the_far_surface(bluerov2, artefacts):
+    """Driven down from 0.6 m over the floor: the floor is drawn under it; the surface,
+    29 m up, is named in the panel only."""
+    u = bluerov2.allocation.demand_to_command(np.array([0.0, 0.0, -0.5, 0.0, 0.0, 0.0]))
+    traj = simulate(bluerov2, ConstantSource(u), 4.0, position=np.array([0.0, 0.0, -29.4]))
+    csv = artefacts / "floor.csv"
+    write_csv(bluerov2, traj, csv)
+    page = artefacts / "floor.html"
+    write_html(page, playback_view(bluerov2, csv))
+    result = open_page(page, "t=4", artefacts / "floor.png")
+    assert result["console"] == [] and result["state"]["errors"] == []
+    assert result["state"]["planes"] == ["sea floor"]
+    assert sand_pixels(result["image"]) > 5000
+    assert yellow_pixels(result["image"]) > 300

@@ -112,6 +112,7 @@ def test_every_link_and_visual_is_in_the_page(bluerov2, design):
     tags = [v.find("geometry")[0].tag for v in root.iter("visual")]
     assert shapes == tags and len(shapes) == 28  # 16 boxes, 12 cylinders
     assert data["vehicle"]["root"] == "base_link"
+    assert data["vehicle"]["water"] == {"surface": 0.0, "floor": -30.0}
     assert data["notes"] == []
 
 

@@ -88,6 +88,28 @@ def linear_damping(vehicle: CompiledVehicle) -> np.ndarray:
     return vehicle.damping + vehicle.fossen.linear_damping
 
 
+def water(vehicle: CompiledVehicle) -> str:
+    """The run's water in one line: surface, floor, current."""
+    parts = []
+    if vehicle.surface is None:
+        parts.append("no surface (deep water)")
+    else:
+        parts.append(f"surface at z = {vehicle.surface:g} m")
+    if vehicle.floor is not None:
+        assert vehicle.surface is not None  # the schema asks for both
+        parts.append(
+            f"floor {vehicle.surface - vehicle.floor:g} m below it "
+            f"({len(vehicle.contact_points)} contact points)"
+        )
+    if vehicle.current.ndim == 2:
+        parts.append(f"current: a time series of {len(vehicle.current)} rows")
+    elif np.any(vehicle.current):
+        parts.append("current (" + ", ".join(f"{c:g}" for c in vehicle.current) + ") m/s")
+    else:
+        parts.append("no current")
+    return ", ".join(parts)
+
+
 def summary(vehicle: CompiledVehicle) -> dict[str, Any]:
     """Machine-readable summary (``urblc build --json``)."""
     alloc = vehicle.allocation
@@ -109,6 +131,10 @@ def summary(vehicle: CompiledVehicle) -> dict[str, Any]:
         "center_of_gravity_m": vehicle.cg.tolist(),
         "center_of_buoyancy_m": vehicle.cb.tolist(),
         "righting_moment_Nm_per_rad": righting_moment(vehicle),
+        "surface_m": vehicle.surface,
+        "floor_m": vehicle.floor,
+        "contact_points": len(vehicle.contact_points),
+        "current_m_s": vehicle.current.tolist(),
         "hydrodynamics": "field + fossen" if vehicle.fossen is not None else "field",
         "linear_damping": linear_damping(vehicle).tolist(),
         "added_mass": None if vehicle.fossen is None else vehicle.fossen.added_mass.tolist(),
@@ -147,6 +173,7 @@ def format_summary(vehicle: CompiledVehicle) -> str:
         f"  displaced volume    {s['displaced_volume_m3']:.6f} m³ "
         f"({s['displaced_water_kg']:.4f} kg of water at {vehicle.fluid_density:g} kg/m³)",
         f"  net buoyancy        {s['net_buoyancy_N']:+.3f} N ({s['net_buoyancy_kg']:+.4f} kg)",
+        f"  water               {water(vehicle)}",
         f"  centre of gravity   {_vec(vehicle.cg)} m",
         f"  centre of buoyancy  {_vec(vehicle.cb)} m  "
         f"(BG = {(vehicle.cb[2] - vehicle.cg[2]) * 1000:+.1f} mm, righting "

@@ -16,7 +16,8 @@ Data block (all lengths in metres, root frame for the vehicle, world ENU for the
                         (r g b a), box: size | cylinder: radius, length (along local z) |
                         sphere: radius | mesh: vertices (flat), faces (flat), file;
                         placeholder boxes have "label"}]}],
-                thrusters: [{name, position, axis}], bounds: {min, max}
+                thrusters: [{name, position, axis}], bounds: {min, max},
+                water: {surface, floor} (world heights [m]; null: none)
     notes       what could not be drawn as given (missing meshes, ...)
     trajectory  (playback) source, time [n], position [3n], quaternion [4n] (x y z w),
                 thrusters [names], thrust [m][n] in N (or null if the data has none)

@@ -321,6 +321,7 @@ def vehicle_data(vehicle: CompiledVehicle, urdf_dir: Path | str | None) -> dict[
             "links": links,
             "thrusters": thrusters,
             "bounds": {"min": _round(bounds[0]), "max": _round(bounds[1])},
+            "water": {"surface": vehicle.surface, "floor": vehicle.floor},
         },
         "notes": notes,
     }

@@ -28,6 +28,7 @@
     playing: false,
     speed: 1,
     errors: errors,
+    planes: [], // the water surface and sea floor, where drawn
     setTime: function () {},
     play: function () {},
     pause: function () {},
@@ -72,6 +73,7 @@
       speed: api.speed,
       pose: api.pose,
       rpy: api.rpy,
+      planes: api.planes,
       errors: errors,
     });
   }
@@ -344,28 +346,40 @@
   const pathSize = path.max.clone().sub(path.min).length();
   const span = Math.max(path.max.x - path.min.x, path.max.y - path.min.y) + 6 * radius;
   const extent = Math.max(span * 1.3, size * 3);
-  const below = playback ? path.max.z + radius < 0 : hi.z < 0;
-  if (below) {
-    const water = new THREE.Mesh(
+  // the run's water (world heights [m], null: none); a design view has no world
+  const surface = playback && V.water ? V.water.surface : null;
+  const seabed = playback && V.water ? V.water.floor : null;
+  const plane = (z, color, opacity, name) => {
+    const mesh = new THREE.Mesh(
       new THREE.PlaneGeometry(extent, extent),
       new THREE.MeshBasicMaterial({
-        color: 0x2f8fd0,
+        color,
         transparent: true,
-        opacity: 0.22,
+        opacity,
         side: THREE.DoubleSide,
         depthWrite: false,
       })
     );
-    water.position.set(pathCentre.x, pathCentre.y, 0);
-    water.name = 'water surface';
-    scene.add(water);
+    mesh.position.set(pathCentre.x, pathCentre.y, z);
+    mesh.name = name;
+    scene.add(mesh);
+    api.planes.push(name);
+  };
+  // drawn where the run comes near them; the panel names them either way
+  if (surface !== null && surface - path.max.z < extent) {
+    plane(surface, 0x2f8fd0, 0.22, 'water surface');
   }
+  if (seabed !== null && path.min.z - seabed < extent) plane(seabed, 0xb89a64, 0.55, 'sea floor');
   // a grid below the vehicle (its lowest reach over the run) to see it move against
   const step = niceStep(extent / 24);
   const cells = Math.ceil(extent / step);
   const grid = new THREE.GridHelper(cells * step, cells, 0x7d8a96, 0xb3bec8);
   grid.rotateX(Math.PI / 2); // three's grid lies in x-z; ENU's floor is x-y
-  const floor = (playback ? path.min.z : 0) - radius - 0.02 * size;
+  let floor = (playback ? path.min.z : 0) - radius - 0.02 * size;
+  if (seabed !== null && floor < seabed) floor = seabed + 1e-3; // lying on the sea floor
+  const heights = [];
+  if (surface !== null) heights.push('water surface (translucent blue) at z = ' + surface);
+  if (seabed !== null) heights.push('sea floor (sand) at z = ' + seabed);
   grid.position.set(
     Math.round(pathCentre.x / step) * step,
     Math.round(pathCentre.y / step) * step,
@@ -378,7 +392,7 @@
     { class: 'small' },
     panel,
     'grid: ' + Number(step.toPrecision(3)) + ' m squares at z = ' + floor.toFixed(2) + ' m' +
-      (below ? '; water surface (translucent blue) at z = 0' : '')
+      heights.map((text) => '; ' + text + ' m').join('')
   );
 
   // ---------------------------------------------------------------- camera placement
