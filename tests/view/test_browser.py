@@ -247,7 +247,10 @@ def test_a_time_past_the_end_is_clamped(pages, artefacts):
 
 def test_playback_plays_on_open(pages, artefacts):
     """With no #t the page plays at once; #speed sets the speed (virtual time runs here)."""
-    state = open_page(pages["playback"], "speed=4", artefacts / "playback-playing.png")["state"]
+    # a generous virtual-time budget: on a loaded machine the page may take most of 4 s to
+    # load before it plays (seen once at 0.18 s of playback)
+    shot = artefacts / "playback-playing.png"
+    state = open_page(pages["playback"], "speed=4", shot, budget_ms=8000)["state"]
     assert state["speed"] == 4 and state["errors"] == []
     assert state["time"] > 0.5
 
