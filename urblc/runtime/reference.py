@@ -70,6 +70,27 @@ def reference_run(
 
         return rhs
 
+    def jacobian(
+        rhs: Callable[[float, np.ndarray], np.ndarray],
+    ) -> Callable[[float, np.ndarray], np.ndarray]:
+        """Forward differences with fixed steps √ε·max(1, |Y_i|).
+
+        SciPy's own (``num_jac``) grows the step of a column that shows no change — the
+        position, where nothing depends on it — until it reaches, say, a sea floor
+        thousands of metres away, and its Jacobian overflows.
+        """
+
+        def jac(t: float, Y: np.ndarray) -> np.ndarray:
+            f0 = rhs(t, Y)
+            out = np.empty((len(Y), len(Y)))
+            for i, h in enumerate(1.5e-8 * np.maximum(1.0, np.abs(Y))):
+                Yh = Y.copy()
+                Yh[i] += h
+                out[:, i] = (rhs(t, Yh) - f0) / h
+            return out
+
+        return jac
+
     Y = np.concatenate((q0[:7], q0[7:], y0))
     steps = round(duration / control_period)
     qs, ys = [q0.copy()], [y0.copy()]
@@ -82,11 +103,13 @@ def reference_run(
         # at most ~1 s per call: SciPy's finite-difference Jacobian degrades on long spans
         end = max(min(end, k + max(1, round(1.0 / control_period))), k + 1)
         t0, t1 = k * control_period, end * control_period
+        rhs = f(command(t0))
         sol = solve_ivp(
-            f(command(t0)),
+            rhs,
             (t0, t1),
             Y,
             method="Radau",
+            jac=jacobian(rhs),
             rtol=rtol,
             atol=atol,
             t_eval=np.arange(k + 1, end + 1) * control_period,
