@@ -45,12 +45,11 @@ class System:
         self.flow = vehicle.current_at(0.0)  # [m/s] the water's velocity, world frame
         self.varying_current = vehicle.current.ndim == 2
         self.surface = None
-        buoyancy = vehicle.buoyancy
+        buoyancy = vehicle.buoyancy  # all of it submerged; the surface takes off the rest
         if vehicle.surface is not None:  # buoyancy per link, by its submerged fraction
             from urblc.runtime.surface import FreeSurface
 
             self.surface = FreeSurface(vehicle, vehicle.surface)
-            buoyancy = np.zeros_like(buoyancy)
         self.seabed = None
         if vehicle.floor is not None:  # links that reach the floor rest on it
             from urblc.runtime.seabed import Seabed
@@ -156,7 +155,9 @@ class System:
         for force in self.forces:
             wrench = wrench + force.wrench(rel, up, t)
         if self.surface is not None:
-            wrench = wrench + self.surface.wrench(q[2], up)
+            lost = self.surface.wrench(q[2], up)
+            if lost is not None:
+                wrench = wrench + lost
         if self.seabed is not None:
             contact = self.seabed.contact(q[2], up, nu)
             if contact is not None:

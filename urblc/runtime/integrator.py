@@ -196,7 +196,9 @@ class Stepper:
         else:
             tau = lin[:nv] + self.N @ tn
         if sysm.surface is not None:
-            tau[:6] += sysm.surface.wrench(float(q[2]), z[ny : ny + 3])
+            lost = sysm.surface.wrench(float(q[2]), z[ny : ny + 3])
+            if lost is not None:
+                tau[:6] += lost
         if sysm.seabed is not None:
             contact = sysm.seabed.contact(float(q[2]), z[ny : ny + 3], y[:6])
             if contact is not None:

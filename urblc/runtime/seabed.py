@@ -49,6 +49,8 @@ class Seabed:
         n = len(self.points)
         self.stiffness = np.full(n, stiffness / 4.0)  # [N/m] per point
         self.damping = np.full(n, 2.0 * np.sqrt(stiffness * vehicle.mass) / 4.0)  # [N·s/m]
+        # the root higher than this over the floor keeps every point off it
+        self.reach = float(np.max(np.linalg.norm(self.points, axis=1), initial=0.0))
 
     def depths(self, height: float, up: np.ndarray) -> np.ndarray:
         """How far each contact point is below the floor [m] (negative: above it)."""
@@ -56,6 +58,8 @@ class Seabed:
 
     def touching(self, height: float, up: np.ndarray) -> bool:
         """Whether any point reaches the floor with the root at world height ``height``."""
+        if height - self.reach >= self.level:
+            return False
         return bool(len(self.points)) and float(self.depths(height, up).max()) > 0.0
 
     def contact(
@@ -64,8 +68,10 @@ class Seabed:
         """The bed's wrench at the root (body axes) and its 6×6 damping ≈ ∂(−wrench)/∂ν.
 
         ``nu`` is the body twist over ground (the floor does not move with the water).
-        None where no link reaches the floor.
+        None where no point reaches the floor.
         """
+        if height - self.reach >= self.level:
+            return None
         depth = self.depths(height, up)
         touch = depth > 0.0
         if not touch.any():
