@@ -51,7 +51,7 @@ class System:
 
             self.surface = FreeSurface(vehicle, vehicle.surface)
         self.seabed = None
-        if vehicle.floor is not None:  # links that reach the floor rest on it
+        if vehicle.floor is not None:  # the vehicle rests where its contact points reach it
             from urblc.runtime.seabed import Seabed
 
             self.seabed = Seabed(vehicle, vehicle.floor)

@@ -1,4 +1,4 @@
-"""The sea floor: a vehicle that reaches it rests on a soft bed, with Coulomb friction.
+"""The sea floor: a vehicle that reaches it rests on a stiff bed, with Coulomb friction.
 
 The vehicle touches the floor at its contact points (``CompiledVehicle.contact_points``):
 the corners of the URDF's collision boxes, the rims of its cylinders, the poles of its
