@@ -66,6 +66,20 @@ def single_body(
     return compile_path(write_vehicle(tmp, urdf, overlay, "one"))
 
 
+def cube(
+    tmp: Path, side: float, density: float, drag: float, water: dict, rotational_drag: float = 0.01
+) -> CompiledVehicle:
+    """A solid cube (one link) of ``density`` with linear drag ν A = ``drag`` [N·s/m]."""
+    m = density * side**3
+    hydro = {
+        "density": density,
+        "drag_area": side * side,
+        "drag_coefficient": drag / (side * side),
+        "rotational_drag": rotational_drag,
+    }
+    return single_body(tmp, m, box_inertia(m, side, side, side), hydro, water=water)
+
+
 def bluerov2_subset(tmp: Path, links: list[str], overlay_links: dict, extra: dict | None = None):
     """A URDF with only some BlueROV2 parts (their fixed joints to base_link kept)."""
     tree = ET.parse(BLUEROV2_URDF)

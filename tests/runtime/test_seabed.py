@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 import steady
-from builders import box_inertia, single_body
+from builders import cube
 from scipy.optimize import brentq
 
 from urblc.runtime.commands import ConstantSource
@@ -23,19 +23,8 @@ TIMING = Timing(0.02, 0.02, 0.1, 3e-4)  # the bundled vehicle's accuracy
 
 
 def _cube(tmp_path, current=(0.0, 0.0, 0.0)):
-    m = DENSITY * SIDE**3
-    return single_body(
-        tmp_path,
-        m,
-        box_inertia(m, SIDE, SIDE, SIDE),
-        {
-            "density": DENSITY,
-            "drag_area": 0.01,
-            "drag_coefficient": DRAG / 0.01,
-            "rotational_drag": 0.01,
-        },
-        water={"density": RHO, "gravity": G, "surface": 0.0, "depth": 1.0, "current": current},
-    )
+    water = {"density": RHO, "gravity": G, "surface": 0.0, "depth": 1.0, "current": current}
+    return cube(tmp_path, SIDE, DENSITY, DRAG, water)
 
 
 def test_a_heavy_cube_sinks_and_rests_in_the_bed_without_bouncing(tmp_path):
@@ -106,7 +95,8 @@ def test_the_bluerov2_driven_down_rests_on_the_floor(bluerov2):
     bed = system.seabed
     assert bed is not None
     depths = bed.depths(q[2], up)
-    spring = bed.stiffness @ np.maximum(depths, 0.0)  # the damper only adds the jitter
+    assert bed.stiffness == pytest.approx(bluerov2.mass * G / (4 * SINK))  # 4 points hold m g
+    spring = bed.stiffness * np.maximum(depths, 0.0).sum()  # the damper only adds jitter
     assert spring == pytest.approx(load, rel=2e-3)
     # it stands on the bottom plate (0.4 × 0.22 m, 3 mm thick: its 8 corners) and the
     # lower edges of the side plates: on four points or more, no deeper than on four

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from builders import box_inertia, single_body
+from builders import cube
 
 from urblc.runtime.commands import ConstantSource
 from urblc.runtime.dynamics import System
@@ -18,19 +18,7 @@ RHO, G = 1000.0, 9.81
 
 
 def _cube(tmp_path, density: float, drag: float = 1.0, side: float = 0.1):
-    m = density * side**3
-    return single_body(
-        tmp_path,
-        m,
-        box_inertia(m, side, side, side),
-        {
-            "density": density,
-            "drag_area": 0.01,
-            "drag_coefficient": drag * 100.0,
-            "rotational_drag": 0.01,
-        },
-        water={"density": RHO, "gravity": G, "surface": 0.0},
-    )
+    return cube(tmp_path, side, density, drag, {"density": RHO, "gravity": G, "surface": 0.0})
 
 
 @pytest.mark.parametrize("density", [500.0, 800.0])

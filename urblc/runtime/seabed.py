@@ -46,9 +46,8 @@ class Seabed:
         self.level = float(floor)
         self.points = np.asarray(vehicle.contact_points, dtype=float).reshape(-1, 3)
         stiffness = vehicle.mass * vehicle.gravity / SINK  # [N/m] on four points
-        n = len(self.points)
-        self.stiffness = np.full(n, stiffness / 4.0)  # [N/m] per point
-        self.damping = np.full(n, 2.0 * np.sqrt(stiffness * vehicle.mass) / 4.0)  # [N·s/m]
+        self.stiffness = stiffness / 4.0  # [N/m] per point
+        self.damping = 2.0 * np.sqrt(stiffness * vehicle.mass) / 4.0  # [N·s/m] per point
         # the root higher than this over the floor keeps every point off it
         self.reach = float(np.max(np.linalg.norm(self.points, axis=1), initial=0.0))
 
@@ -80,8 +79,8 @@ class Seabed:
         velocity = nu[:3] + np.cross(nu[3:], point)
         normal_speed = velocity @ up
         d = depth[touch]
-        damping = self.damping[touch] * np.minimum(d / ENGAGE, 1.0)
-        normal = np.maximum(self.stiffness[touch] * d - damping * normal_speed, 0.0)
+        damping = self.damping * np.minimum(d / ENGAGE, 1.0)
+        normal = np.maximum(self.stiffness * d - damping * normal_speed, 0.0)
         sliding = velocity - np.outer(normal_speed, up)
         slip = FRICTION * normal / np.sqrt((sliding * sliding).sum(axis=1) + SLIP * SLIP)
         force = normal[:, None] * up - slip[:, None] * sliding
