@@ -107,3 +107,55 @@ T200_URBL = {  # URBL's original T200 record (facts page), stiff: rotor J = 1e-6
 def unit(v) -> np.ndarray:
     v = np.asarray(v, dtype=float)
     return v / math.sqrt(float(v @ v))
+
+
+KEEP = object()
+
+
+def with_water(vehicle, surface=KEEP, floor=KEEP, current=KEEP, fossen=KEEP):
+    """The vehicle in other water: a surface or floor height [m] (None: none), a current
+    [m/s] ((3,) or rows [t, vx, vy, vz]; None: still), Fossen ``Params`` (None: none)."""
+    import dataclasses
+
+    from urblc.models import current as current_model
+    from urblc.models import registered, seabed
+    from urblc.models import surface as surface_model
+    from urblc.models.base import CompiledModel
+
+    present = {m.name: m.params for m in vehicle.models}
+    if surface is not KEEP:
+        present["surface"] = (
+            None
+            if surface is None
+            else surface_model.surface_params(
+                vehicle.links, vehicle.fluid_density, vehicle.gravity, surface
+            )
+        )
+    if floor is not KEEP:
+        old = present.get("seabed")
+        assert floor is None or old is not None, "no contact points to put on a floor"
+        present["seabed"] = (
+            None
+            if floor is None
+            else seabed.seabed_params(old.points, vehicle.mass, vehicle.gravity, floor)
+        )
+    if current is not KEEP:
+        present["current"] = (
+            None if current is None else current_model.Params(np.asarray(current, dtype=float))
+        )
+    if fossen is not KEEP:
+        present["fossen"] = fossen
+    models = tuple(
+        CompiledModel(m, present[m.name]) for m in registered() if present.get(m.name) is not None
+    )
+    return dataclasses.replace(vehicle, models=models)
+
+
+def replace_params(vehicle, name: str, params):
+    """The vehicle with the force model ``name``'s arrays replaced."""
+    import dataclasses
+
+    models = tuple(
+        dataclasses.replace(m, params=params) if m.name == name else m for m in vehicle.models
+    )
+    return dataclasses.replace(vehicle, models=models)

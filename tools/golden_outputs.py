@@ -61,18 +61,21 @@ def scenarios(out: Path) -> list[tuple[str, list[str]]]:
     runs: list[tuple[str, list[str]]] = []
     for vehicle, label in ((rov, "bluerov2"), (fossen, "fossen")):
         for profile in profiles:
-            runs.append((f"{label}-{profile.stem}", ["--vehicle", str(vehicle), "--profile",
-                                                     str(profile)]))
+            runs.append(
+                (f"{label}-{profile.stem}", ["--vehicle", str(vehicle), "--profile", str(profile)])
+            )
 
     def at(z: float, rpy=(0.0, 0.0, 0.0)):
         def edit(data):
             data["initial"] = {"position": [0.0, 0.0, z], "rpy": list(rpy)}
+
         return edit
 
     def chain(*edits):
         def edit(data):
             for e in edits:
                 e(data)
+
         return edit
 
     def current_series(data):
@@ -83,6 +86,7 @@ def scenarios(out: Path) -> list[tuple[str, list[str]]]:
             data["defaults"]["thruster"]["preset"] = name
             if name == "t200-table-16v":
                 data["defaults"]["thruster"]["supply"] = {"voltage": 16.0}
+
         return edit
 
     def coriolis_frd(data):
@@ -115,10 +119,27 @@ def scenarios(out: Path) -> list[tuple[str, list[str]]]:
     }
     for label, (vehicle, profile) in made.items():
         runs.append((label, ["--vehicle", str(vehicle), "--profile", str(profile)]))
-    runs.append(("fixed-step", ["--vehicle", str(rov), "--profile", str(comp), "--tolerance",
-                                "0", "--step", "0.01"]))
-    runs.append(("fixed-step-fossen", ["--vehicle", str(fossen), "--profile", str(comp),
-                                       "--tolerance", "0", "--step", "0.02"]))
+    runs.append(
+        (
+            "fixed-step",
+            ["--vehicle", str(rov), "--profile", str(comp), "--tolerance", "0", "--step", "0.01"],
+        )
+    )
+    runs.append(
+        (
+            "fixed-step-fossen",
+            [
+                "--vehicle",
+                str(fossen),
+                "--profile",
+                str(comp),
+                "--tolerance",
+                "0",
+                "--step",
+                "0.02",
+            ],
+        )
+    )
     return runs
 
 
@@ -131,20 +152,34 @@ def write(out: Path) -> None:
     comp = str(vehicles / "bluerov2" / "profiles" / "composite.yaml")
     fwd = str(vehicles / "bluerov2" / "profiles" / "forward.yaml")
     for name in ("bluerov2", "fossen", "float", "land", "table_t200"):
-        src = (str(vehicles / "bluerov2" / ("vehicle.yaml" if name == "bluerov2" else
-                                             f"{name}.yaml"))
-               if name in ("bluerov2", "fossen") else str(work / f"{name}.yaml"))
+        src = (
+            str(vehicles / "bluerov2" / ("vehicle.yaml" if name == "bluerov2" else f"{name}.yaml"))
+            if name in ("bluerov2", "fossen")
+            else str(work / f"{name}.yaml")
+        )
         for lumped in (False, True):
             art = work / f"{name}{'-lumped' if lumped else ''}.urblc"
-            urblc("build", src, "-o", str(art), *(["--lumped"] if lumped else []), cwd=out,
-                  stdout=out / f"build-{art.stem}.txt")
+            urblc(
+                "build",
+                src,
+                "-o",
+                str(art),
+                *(["--lumped"] if lumped else []),
+                cwd=out,
+                stdout=out / f"build-{art.stem}.txt",
+            )
             profile = comp if name in ("bluerov2", "fossen", "table_t200") else fwd
             runs.append((f"artifact-{art.stem}", ["--vehicle", str(art), "--profile", profile]))
     for label, args in runs:
         urblc("run", *args, "-o", str(out / f"{label}.csv"), cwd=out)
     for voltage in ("12", "16", "20"):
-        urblc("thruster-curve", "--voltage", voltage, cwd=out,
-              stdout=out / f"thruster-curve-{voltage}.txt")
+        urblc(
+            "thruster-curve",
+            "--voltage",
+            voltage,
+            cwd=out,
+            stdout=out / f"thruster-curve-{voltage}.txt",
+        )
     manifest = []
     for path in sorted(out.glob("*.csv")) + sorted(out.glob("*.txt")):
         if path.name == "manifest.txt":

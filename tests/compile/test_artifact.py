@@ -107,8 +107,6 @@ def test_round_trip_scalars_and_names(bluerov2: CompiledVehicle, loaded: Compile
     "attr",
     [
         "cg",
-        "damping",
-        "buoyancy",
         "thruster_axes",
         "thruster_positions",
         "initial_position",
@@ -186,8 +184,8 @@ def test_save_leaves_no_temp_file(bluerov2: CompiledVehicle, tmp_path: Path) -> 
 def test_other_version_says_rebuild(arrays: dict[str, np.ndarray], tmp_path: Path) -> None:
     path = rewrite(tmp_path / "old.urblc", arrays, header=with_header(arrays, version=VERSION + 1))
     message = (
-        f"{path}: artifact format version {VERSION + 1}, this urblc reads version {VERSION}; "
-        "rebuild it with `urblc build`"
+        f"{path}: artifact format version {VERSION + 1} is from another urblc (this one reads "
+        f"version {VERSION}); rebuild it with `urblc build`"
     )
     with pytest.raises(ArtifactError, match="^" + re.escape(message) + "$"):
         load(path)
@@ -261,7 +259,7 @@ def test_object_array_is_refused_not_unpickled(
 @pytest.mark.parametrize(
     ("changes", "detail"),
     [
-        pytest.param({"damping": None}, "'damping'", id="missing-array"),
+        pytest.param({"model.field.damping": None}, "'model.field.damping'", id="missing-array"),
         pytest.param({"model": np.array("garbage")}, ".*", id="garbage-model"),
         pytest.param({"header": np.array("{not json")}, ".*", id="header-not-json"),
         pytest.param({"link_table": np.zeros((3, 18))}, ".*", id="link-table-wrong-length"),
@@ -348,13 +346,13 @@ def with_scalar(arrays: dict[str, np.ndarray], **fields) -> np.ndarray:
     ("changes", "detail"),
     [
         pytest.param(
-            lambda a: {"damping": np.zeros(2)},
-            "damping is float64 (2,), expected numbers (6, 6)",
+            lambda a: {"model.field.damping": np.zeros(2)},
+            "model.field.damping is float64 (2,), expected numbers (6, 6)",
             id="damping-wrong-shape",
         ),
         pytest.param(
-            lambda a: {"buoyancy": np.zeros(2)},
-            "buoyancy is float64 (2,), expected numbers (6, 3)",
+            lambda a: {"model.field.buoyancy": np.zeros(2)},
+            "model.field.buoyancy is float64 (2,), expected numbers (6, 3)",
             id="buoyancy-wrong-shape",
         ),
         pytest.param(
@@ -383,8 +381,8 @@ def with_scalar(arrays: dict[str, np.ndarray], **fields) -> np.ndarray:
             id="cg-nan",
         ),
         pytest.param(
-            lambda a: {"damping": np.full((6, 6), np.inf)},
-            "damping has non-finite values",
+            lambda a: {"model.field.damping": np.full((6, 6), np.inf)},
+            "model.field.damping has non-finite values",
             id="damping-inf",
         ),
         pytest.param(
@@ -428,16 +426,38 @@ def test_inconsistent_arrays_and_header(
         load(path)
 
 
-def test_round_trip_fossen_terms(bluerov2_fossen: CompiledVehicle, tmp_path: Path) -> None:
+def test_round_trip_every_force_model(bluerov2_fossen: CompiledVehicle, tmp_path: Path) -> None:
     path = tmp_path / "fossen.urblc"
     save(bluerov2_fossen, path)
     back = load(path)
-    assert back.fossen is not None and bluerov2_fossen.fossen is not None
-    for name in ("added_mass", "linear_damping", "quadratic_damping", "point"):
-        np.testing.assert_array_equal(
-            getattr(back.fossen, name), getattr(bluerov2_fossen.fossen, name)
-        )
-    assert back.fossen.coriolis == bluerov2_fossen.fossen.coriolis
+    names = [m.name for m in back.models]
+    assert names == [m.name for m in bluerov2_fossen.models]
+    assert names == ["field", "surface", "seabed", "fossen"]
+    for mine, theirs in zip(back.models, bluerov2_fossen.models, strict=True):
+        assert mine.model is theirs.model
+        for key, value in theirs.params._asdict().items():
+            np.testing.assert_array_equal(getattr(mine.params, key), value)
+
+
+def test_an_artifact_from_before_the_force_model_registry_says_rebuild(
+    arrays: dict[str, np.ndarray], tmp_path: Path
+) -> None:
+    path = rewrite(tmp_path / "v4.urblc", arrays, header=with_header(arrays, version=4))
+    message = (
+        f"{path}: artifact format version 4 is from another urblc (this one reads version "
+        f"{VERSION}); rebuild it with `urblc build`"
+    )
+    with pytest.raises(ArtifactError, match="^" + re.escape(message) + "$"):
+        load(path)
+
+
+def test_an_unknown_force_model_says_rebuild(arrays: dict[str, np.ndarray], tmp_path: Path) -> None:
+    path = rewrite(tmp_path / "x.urblc", arrays, header=with_header(arrays, models=["tether"]))
+    with pytest.raises(
+        ArtifactError,
+        match=re.escape(f"{path}: built with a force model 'tether' this urblc does not have"),
+    ):
+        load(path)
 
 
 def test_fossen_arrays_missing_is_a_corrupted_artifact(
@@ -446,9 +466,11 @@ def test_fossen_arrays_missing_is_a_corrupted_artifact(
     path = tmp_path / "fossen.urblc"
     save(bluerov2_fossen, path)
     with np.load(path, allow_pickle=False) as npz:
-        arrays = {key: npz[key] for key in npz.files if key != "fossen_added_mass"}
+        arrays = {key: npz[key] for key in npz.files if key != "model.fossen.added_mass"}
     broken = tmp_path / "broken.urblc"
     with broken.open("wb") as out:
         np.savez(out, **arrays)
-    with pytest.raises(ArtifactError, match=r"corrupted urblc build artifact .*fossen_added_mass"):
+    with pytest.raises(
+        ArtifactError, match=r"corrupted urblc build artifact .*model\.fossen\.added_mass"
+    ):
         load(broken)

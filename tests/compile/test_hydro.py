@@ -31,7 +31,7 @@ def test_bluerov2_mass_volume_and_buoyancy_from_appendix_a(bluerov2):
 
 
 def test_damping_matrix_is_symmetric_positive_semidefinite(bluerov2):
-    D = bluerov2.damping
+    D = bluerov2.params("field").damping
     np.testing.assert_allclose(D, D.T, atol=1e-15)
     assert np.linalg.eigvalsh(D).min() >= -1e-12
     rng = np.random.default_rng(3)
@@ -57,7 +57,7 @@ def test_aggregate_equals_links_moved_one_by_one_with_pinocchio_spatial_algebra(
             lift = bluerov2.fluid_density * link.volume * bluerov2.gravity * up
             total += pin.SE3(np.eye(3), link.cob).act(pin.Force(lift, np.zeros(3)))
         expected = np.r_[total.linear, total.angular]
-        got = bluerov2.buoyancy @ up - bluerov2.damping @ nu
+        got = bluerov2.params("field").buoyancy @ up - bluerov2.params("field").damping @ nu
         np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12)
 
 
@@ -78,8 +78,10 @@ def test_direction_dependent_drag_areas_rotate_with_the_link(tmp_path):
                                    "drag_area": [0.01, 0.2, 0.05]}}}  # fmt: skip
     vehicle = compile_path(write_vehicle(tmp_path, urdf, overlay, "plate"))
     # the link's x is the root's y: moving along the root's x meets the link's A_y
-    np.testing.assert_allclose(np.diag(vehicle.damping)[:3], [2.0, 0.1, 0.5], atol=1e-12)
-    D = vehicle.damping
+    np.testing.assert_allclose(
+        np.diag(vehicle.params("field").damping)[:3], [2.0, 0.1, 0.5], atol=1e-12
+    )
+    D = vehicle.params("field").damping
     np.testing.assert_allclose(D, D.T, atol=1e-15)
     assert np.linalg.eigvalsh(D).min() >= -1e-12
     with pytest.raises(Exception, match="expected 3 numbers"):

@@ -7,6 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 import steady
+from builders import replace_params
 
 from urblc.compile.thruster_fit import KGF, NAMES, at_voltage, fit, load_data, predict
 from urblc.compile.thrusters import bollard_curve, steady_bollard
@@ -143,7 +144,8 @@ def test_a_table_thruster_flies_in_the_stepper_with_no_rotor(tmp_path):
 def test_steady_solver_against_a_simulated_bollard_run(bluerov2, tmp_path):
     """The t200 preset on a held body (huge drag), run to steady state at 16 V."""
     vehicle = compile_path(vehicle_with(tmp_path, {"preset": "t200"}))
-    held = dataclasses.replace(vehicle, damping=1e9 * np.eye(6))
+    field = vehicle.params("field")
+    held = replace_params(vehicle, "field", field._replace(damping=1e9 * np.eye(6)))
     system = System(held)
     stepper = Stepper(system, 1e-3)
     q, y = system.initial_state(np.zeros(3), np.zeros(3))

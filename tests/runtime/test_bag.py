@@ -143,7 +143,9 @@ def test_xbox_log_at_rest_gives_no_motion(bluerov2: CompiledVehicle, tmp_path: P
     x, y, z = traj.q[-1, :3] - traj.q[0, :3]
     assert z > 0.05 and abs(x) < 1e-3 * z and abs(y) < 1e-3 * z
     w = (traj.q[-1, 2] - traj.q[-21, 2]) / (traj.time[-1] - traj.time[-21])
-    assert w == pytest.approx(bluerov2.net_buoyancy / bluerov2.damping[2, 2], rel=1e-3)
+    assert w == pytest.approx(
+        bluerov2.net_buoyancy / bluerov2.params("field").damping[2, 2], rel=1e-3
+    )
 
 
 def test_joy_log_pushing_surge_moves_forward(bluerov2: CompiledVehicle, tmp_path: Path) -> None:

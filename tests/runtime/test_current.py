@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
-from builders import box_inertia, single_body
+from builders import box_inertia, single_body, with_water
 
+from urblc.models import water_velocity
 from urblc.runtime.commands import ConstantSource
 from urblc.runtime.dynamics import System
 from urblc.runtime.simulate import Timing, simulate
@@ -34,17 +33,17 @@ def test_a_neutral_body_is_carried_by_the_current(tmp_path):
 
 
 def test_unpowered_bluerov2_drifts_with_the_current_and_rises(bluerov2):
-    drifting = dataclasses.replace(bluerov2, current=np.array([*CURRENT[:2], 0.0]))
+    drifting = with_water(bluerov2, current=np.array([*CURRENT[:2], 0.0]))
     traj = simulate(drifting, ConstantSource(np.zeros(6)), 20.0)
     last = (traj.q[-1, :3] - traj.q[-11, :3]) / (traj.time[-1] - traj.time[-11])
-    rise = bluerov2.net_buoyancy / bluerov2.damping[2, 2]
+    rise = bluerov2.net_buoyancy / bluerov2.params("field").damping[2, 2]
     np.testing.assert_allclose(last, [CURRENT[0], CURRENT[1], rise], rtol=1e-3, atol=1e-4)
 
 
 def test_current_changes_thrust_as_the_water_speed_past_the_propeller(bluerov2):
     """Against the current the propellers see more axial inflow: less thrust at the same ω."""
     still = System(bluerov2)
-    against = System(dataclasses.replace(bluerov2, current=np.array([-0.5, 0.0, 0.0])))
+    against = System(with_water(bluerov2, current=np.array([-0.5, 0.0, 0.0])))
     q, y = still.initial_state(bluerov2.initial_position, np.zeros(3))
     y[6:12] = 200.0 * bluerov2.thrusters.direction  # all spinning forward
     f_still = still.thruster_outputs(q, y)["thrust"]
@@ -68,8 +67,8 @@ def test_a_current_time_series_is_sampled_per_control_period(tmp_path):
         {"density": 1000.0, "drag_area": area, "drag_coefficient": nu},
         water={"density": 1000.0, "gravity": 9.81, "current": series},
     )
-    np.testing.assert_allclose(body.current_at(0.5), 0.0)
-    np.testing.assert_allclose(body.current_at(7.0), CURRENT)
+    np.testing.assert_allclose(water_velocity(body.models, 0.5), 0.0)
+    np.testing.assert_allclose(water_velocity(body.models, 7.0), CURRENT)
     tau = m / (nu * area)
     traj = simulate(body, ConstantSource(np.zeros(0)), 4.0, Timing(0.001, 0.01, 0.1))
     t = np.clip(traj.time - 1.0, 0.0, None)[:, None]
@@ -93,11 +92,11 @@ def test_a_current_series_must_run_forward_in_time(tmp_path):
 def test_the_build_summary_names_the_water(bluerov2):
     from urblc.compile.summary import water
 
-    deep = dataclasses.replace(bluerov2, surface=None, floor=None)
+    deep = with_water(bluerov2, surface=None, floor=None)
     assert water(deep) == "no surface (deep water), no current"
-    steady = dataclasses.replace(deep, current=np.array([0.3, 0.0, -0.05]))
+    steady = with_water(deep, current=np.array([0.3, 0.0, -0.05]))
     assert water(steady) == "no surface (deep water), current (0.3, 0, -0.05) m/s"
-    series = dataclasses.replace(bluerov2, current=np.array([[0, 0, 0, 0], [10, 0.5, 0, 0.0]]))
+    series = with_water(bluerov2, current=np.array([[0, 0, 0, 0], [10, 0.5, 0, 0.0]]))
     assert water(series) == (
         "surface at z = 0 m, floor 30 m below it (320 contact points), "
         "current: a time series of 2 rows"

@@ -9,12 +9,17 @@ import numpy as np
 import pytest
 from builders import box_inertia, joint_xml, link_xml, write_vehicle
 
-from urblc.compile.fossen import FRD_TO_FLU, fossen_terms, twist_transform
 from urblc.compile.vehicle import compile_path
+from urblc.models.fossen import (
+    FRD_TO_FLU,
+    Fossen,
+    coriolis,
+    fossen_terms,
+    quadratic_wrench,
+    twist_transform,
+)
 from urblc.runtime.dynamics import System
-from urblc.runtime.fossen import FossenModel, coriolis
 from urblc.runtime.integrator import Stepper
-from urblc.schema.vehicle import Fossen
 
 RHO, G = 1000.0, 9.81
 
@@ -80,10 +85,10 @@ def test_coriolis_is_the_munk_moment_and_the_lift_of_a_turning_body():
 
 def every_damping(bluerov2, bluerov2_fossen):
     """(name, wrench(ν)) of the dissipative terms of every hydrodynamic model."""
-    fossen = FossenModel(bluerov2_fossen.fossen)
-    yield "field drag", lambda nu: -bluerov2.damping @ nu
+    fossen = bluerov2_fossen.params("fossen")
+    yield "field drag", lambda nu: -bluerov2.params("field").damping @ nu
     yield "Fossen linear", lambda nu: -fossen.linear_damping @ nu
-    yield "Fossen quadratic", fossen.quadratic_wrench
+    yield "Fossen quadratic", lambda nu: quadratic_wrench(fossen, nu)
 
 
 def test_every_damping_dissipates_energy(bluerov2, bluerov2_fossen):
@@ -95,14 +100,14 @@ def test_every_damping_dissipates_energy(bluerov2, bluerov2_fossen):
 
 
 def test_bundled_added_mass_is_symmetric_positive_definite(bluerov2_fossen):
-    added = bluerov2_fossen.fossen.added_mass
+    added = bluerov2_fossen.params("fossen").added_mass
     np.testing.assert_array_equal(added, added.T)
     assert np.linalg.eigvalsh(added).min() > 0
 
 
 def test_bundled_set_is_wus_in_our_axes(bluerov2_fossen):
     """Wu's (2018) diagonal SNAME set; moved from the CG (5.8 mm above the root) to the root."""
-    terms = bluerov2_fossen.fossen
+    terms = bluerov2_fossen.params("fossen")
     H = twist_transform(terms.point)
     at_cg = np.linalg.inv(H).T @ terms.added_mass @ np.linalg.inv(H)
     np.testing.assert_allclose(at_cg, np.diag([5.5, 12.7, 14.6, 0.12, 0.12, 0.12]), atol=1e-12)
@@ -147,7 +152,7 @@ def test_coefficients_at_a_point_keep_energy_and_dissipation():
     np.testing.assert_allclose(at_point[:3], nu[:3] + np.cross(nu[3:], point))
     assert nu @ terms.added_mass @ nu == pytest.approx(at_point @ added @ at_point)
     assert nu @ terms.linear_damping @ nu == pytest.approx(at_point @ damping @ at_point)
-    quadratic = FossenModel(terms).quadratic_wrench(nu)
+    quadratic = quadratic_wrench(terms, nu)
     power = -np.array([1.0, 2.0, 3.0, 0.1, 0.2, 0.3]) @ (np.abs(at_point) * at_point**2)
     assert nu @ quadratic == pytest.approx(power)
 
@@ -236,7 +241,7 @@ def test_free_tumbling_body_keeps_kirchhoffs_impulse_and_energy(tmp_path):
         inertia,
         {"added_mass": [2.0, 6.0, 9.0, 0.02, 0.05, 0.03]},
     )
-    M = np.diag([mass, mass, mass, *inertia]) + vehicle.fossen.added_mass
+    M = np.diag([mass, mass, mass, *inertia]) + vehicle.params("fossen").added_mass
     twist = np.array([0.4, -0.2, 0.3, 0.8, -0.5, 1.2])
     import pinocchio as pin
 

@@ -36,7 +36,7 @@ def test_forward_profile_is_steady_straight_and_rises_with_net_buoyancy(bluerov2
     assert abs(e[1]) < 1e-9
     # force balance along body x and z at steady state, with thrusts solved by hand
     params = steady.bluerov2_thruster()
-    damping = bluerov2.damping[0, 0]  # isotropic translational drag, Σ ν A [N·s/m]
+    damping = bluerov2.params("field").damping[0, 0]  # isotropic translational drag, Σ ν A [N·s/m]
     assert damping == pytest.approx(115.0 * 0.2723, rel=1e-3)
     net = bluerov2.net_buoyancy
     va = system.prop.G @ y[:6]
@@ -55,7 +55,9 @@ def test_forward_profile_is_steady_straight_and_rises_with_net_buoyancy(bluerov2
     # moment (in K e and the weight) balances the thrusters' and the drag's moments
     cg = bluerov2.cg
     weight = -bluerov2.mass * bluerov2.gravity * e
-    moment = (bluerov2.buoyancy @ e - bluerov2.damping @ y[:6])[3:] + np.cross(cg, weight)
+    moment = (bluerov2.params("field").buoyancy @ e - bluerov2.params("field").damping @ y[:6])[
+        3:
+    ] + np.cross(cg, weight)
     for j, u in enumerate(traj.command[-1]):
         s = steady.rotor_speed(params, u, va[j])
         n_j, r_j = bluerov2.thruster_axes[j], bluerov2.thruster_positions[j]
@@ -82,11 +84,13 @@ def test_drifting_vehicle_rises_at_net_buoyancy_over_drag(bluerov2):
 
     def balance(speed: float) -> float:  # along z; their axes are +z, so v_a = speed
         windmill = steady.thrust(params, steady.rotor_speed(params, 0.0, speed), speed)
-        return bluerov2.net_buoyancy + 2 * windmill - bluerov2.damping[2, 2] * speed
+        return bluerov2.net_buoyancy + 2 * windmill - bluerov2.params("field").damping[2, 2] * speed
 
     expected = brentq(balance, 0.0, 1.0, xtol=1e-14)
     assert w == pytest.approx(expected, rel=1e-4)
-    assert expected < bluerov2.net_buoyancy / bluerov2.damping[2, 2]  # windmilling brakes
+    assert (
+        expected < bluerov2.net_buoyancy / bluerov2.params("field").damping[2, 2]
+    )  # windmilling brakes
 
 
 def _errors(vehicle, demand, duration, steps):

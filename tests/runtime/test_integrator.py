@@ -6,8 +6,10 @@ import dataclasses
 
 import numpy as np
 import pytest
+from builders import with_water
 
-from urblc.compile.fossen import FossenTerms
+from urblc.models.fossen import Params as FossenTerms
+from urblc.models.fossen import terms
 from urblc.runtime.dynamics import System
 from urblc.runtime.integrator import Stepper
 
@@ -16,7 +18,7 @@ def _fossen_terms() -> FossenTerms:
     """Full (coupled) Fossen matrices at a point off the root, Coriolis on."""
     rng = np.random.default_rng(11)
     a, d = rng.normal(size=(6, 6)), rng.normal(size=(6, 6))
-    return FossenTerms(
+    return terms(
         added_mass=a @ a.T + np.eye(6),
         linear_damping=d @ d.T,
         quadratic_damping=np.array([18.0, 21.0, 37.0, 1.5, 1.6, 1.7]),
@@ -74,7 +76,7 @@ CASES = [(water, False) for water in WATERS] + [("deep still water", True), ("a 
 def test_fused_rhs_matches_the_plain_equations(bluerov2, water, new_terms):
     """On random states (depths within the surface's and the floor's reach, all attitudes,
     any command)."""
-    vehicle = dataclasses.replace(bluerov2, **WATERS[water])
+    vehicle = with_water(bluerov2, **WATERS[water])
     if new_terms:
         vehicle = with_new_thruster_terms(vehicle)
         assert vehicle.thrusters.is_table.tolist() == [False] * 4 + [True] * 2

@@ -2,18 +2,18 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
 import pytest
 import steady
-from builders import cube
+from builders import cube, with_water
 from scipy.optimize import brentq
 
+from urblc.models import seabed
+from urblc.models.seabed import FRICTION, SINK, SLIP
 from urblc.runtime.commands import ConstantSource
 from urblc.runtime.dynamics import System
-from urblc.runtime.seabed import FRICTION, SINK, SLIP
 from urblc.runtime.simulate import Timing, simulate
 
 RHO, G = 1000.0, 9.81
@@ -30,7 +30,7 @@ def _cube(tmp_path, current=(0.0, 0.0, 0.0)):
 def test_a_heavy_cube_sinks_and_rests_in_the_bed_without_bouncing(tmp_path):
     """Level on the bed, k d = (m − ρV) g with k = m g / SINK: d = SINK (1 − ρ_w/ρ_b)."""
     cube = _cube(tmp_path)
-    assert cube.floor == -1.0
+    assert float(cube.params("seabed").level) == -1.0
     traj = simulate(cube, ConstantSource(np.zeros(0)), 6.0, TIMING, position=np.array([0, 0, -0.5]))
     rest = -1.0 + SIDE / 2 - SINK * (1 - RHO / DENSITY)  # 5 mm into the bed
     assert traj.q[-1, 2] == pytest.approx(rest, abs=1e-7)
@@ -74,8 +74,8 @@ def test_the_bluerov2_driven_down_rests_on_the_floor(bluerov2):
     """Heave down at half demand from 1 m over the floor: at rest the bed carries the
     thrust (solved by hand at v_a = 0) less the net buoyancy, on the corners of its
     collision boxes, level."""
-    floor = bluerov2.floor
-    assert floor == -30.0 and bluerov2.surface == 0.0  # the bundled water
+    floor = float(bluerov2.params("seabed").level)
+    assert floor == -30.0 and float(bluerov2.params("surface").level) == 0.0  # the bundled water
     u = bluerov2.allocation.demand_to_command(np.array([0.0, 0.0, -0.5, 0.0, 0.0, 0.0]))
     traj = simulate(bluerov2, ConstantSource(u), 15.0, position=np.array([0, 0, floor + 1.0]))
     q, y = traj.q[-1], traj.y[-1]
@@ -92,11 +92,13 @@ def test_the_bluerov2_driven_down_rests_on_the_floor(bluerov2):
     )
     load = -(thrust + bluerov2.net_buoyancy)  # [N] pressing on the bed
     assert load > 30.0
-    bed = system.seabed
+    bed = system.vehicle.params("seabed")
     assert bed is not None
-    depths = bed.depths(q[2], up)
-    assert bed.stiffness == pytest.approx(bluerov2.mass * G / (4 * SINK))  # 4 points hold m g
-    spring = bed.stiffness * np.maximum(depths, 0.0).sum()  # the damper only adds jitter
+    depths = seabed.depths(bed, q[2], up)
+    assert float(bed.stiffness) == pytest.approx(
+        bluerov2.mass * G / (4 * SINK)
+    )  # 4 points hold m g
+    spring = float(bed.stiffness) * np.maximum(depths, 0.0).sum()  # the damper only adds jitter
     assert spring == pytest.approx(load, rel=2e-3)
     # it stands on the bottom plate (0.4 × 0.22 m, 3 mm thick: its 8 corners) and the
     # lower edges of the side plates: on four points or more, no deeper than on four
@@ -105,35 +107,45 @@ def test_the_bluerov2_driven_down_rests_on_the_floor(bluerov2):
     assert up[2] > math.cos(math.radians(0.5))  # level
 
 
+def bed_contact(bed, q, up, nu):
+    """The bed's wrench and its damping matrix ≈ ∂(−wrench)/∂ν; None off the floor."""
+    wrench = np.zeros(6)
+    if not seabed.wrench(bed, q, nu, nu, up, np.zeros(3), wrench):
+        return None
+    jacobian = np.zeros((6, 6))
+    assert seabed.jacobian(bed, q, nu, nu, up, jacobian)
+    return wrench, -jacobian
+
+
 def test_the_bed_damping_is_the_contact_jacobian_where_nothing_slides(tmp_path):
     """∂(wrench)/∂ν = −Σ Hᵀ C H exactly when the corners do not slide; PSD always."""
     cube = _cube(tmp_path)
     system = System(cube)
-    bed = system.seabed
+    bed = system.vehicle.params("seabed")
     assert bed is not None
     q, _ = system.initial_state(np.array([0, 0, -1 + SIDE / 2 - 0.003]), np.array([0.1, 0, 0]))
     up = system.up_in_body(q)
     nu = np.r_[-0.02 * up, 0.0, 0.0, 0.0]  # straight down: the corners do not slide
-    contact = bed.contact(q[2], up, nu)
+    contact = bed_contact(bed, q, up, nu)
     assert contact is not None
     jacobian = np.zeros((6, 6))
     for i in range(6):
         step = np.zeros(6)
         step[i] = 1e-8
-        plus = bed.contact(q[2], up, nu + step)
-        minus = bed.contact(q[2], up, nu - step)
+        plus = bed_contact(bed, q, up, nu + step)
+        minus = bed_contact(bed, q, up, nu - step)
         assert plus is not None and minus is not None
         jacobian[:, i] = (plus[0] - minus[0]) / 2e-8
     np.testing.assert_allclose(-jacobian, contact[1], rtol=1e-5, atol=1e-6)
     rng = np.random.default_rng(5)
     for _ in range(20):
-        sliding = bed.contact(q[2], up, rng.normal(size=6))
+        sliding = bed_contact(bed, q, up, rng.normal(size=6))
         if sliding is not None:
             assert np.linalg.eigvalsh(sliding[1]).min() > -1e-9
 
 
 def test_no_floor_in_deep_water(bluerov2):
-    assert System(dataclasses.replace(bluerov2, floor=None)).seabed is None
+    assert with_water(bluerov2, floor=None).params("seabed") is None
 
 
 def test_the_contact_points_are_the_urdf_collision_shapes(bluerov2):
@@ -142,8 +154,8 @@ def test_the_contact_points_are_the_urdf_collision_shapes(bluerov2):
     2.93 mm thick)."""
     from urblc.compile.urdf import RING
 
-    assert bluerov2.contact_points.shape == (16 * 8 + 12 * 2 * RING, 3)
-    lowest = bluerov2.contact_points[:, 2].min()
+    assert bluerov2.params("seabed").points.shape == (16 * 8 + 12 * 2 * RING, 3)
+    lowest = bluerov2.params("seabed").points[:, 2].min()
     assert lowest == pytest.approx(-0.12553561387066542 - 0.0029287722586691656 / 2, abs=1e-12)
 
 
@@ -152,5 +164,5 @@ def test_the_floor_survives_the_build_artifact(bluerov2, tmp_path):
 
     save(bluerov2, tmp_path / "v.urblc")
     loaded = load(tmp_path / "v.urblc")
-    assert loaded.floor == -30.0
-    np.testing.assert_array_equal(loaded.contact_points, bluerov2.contact_points)
+    assert float(loaded.params("seabed").level) == -30.0
+    np.testing.assert_array_equal(loaded.params("seabed").points, bluerov2.params("seabed").points)

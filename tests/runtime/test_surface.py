@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
 import pytest
-from builders import cube
+from builders import cube, with_water
 
+from urblc.models import surface
 from urblc.runtime.commands import ConstantSource
 from urblc.runtime.dynamics import System
 from urblc.runtime.integrator import Stepper
@@ -55,14 +55,14 @@ def test_heave_at_the_surface_oscillates_with_the_waterplane_stiffness(tmp_path)
 
 
 def test_the_bluerov2_floats_with_its_weight_of_water_submerged(bluerov2):
-    floating = dataclasses.replace(bluerov2, surface=0.0)
+    floating = with_water(bluerov2, surface=0.0)
     system = System(floating)
     traj = simulate(
         floating, ConstantSource(np.zeros(6)), 60.0, system=system,
         position=np.array([0.0, 0.0, -1.0]),
     )  # fmt: skip
     q = traj.q[-1]
-    fractions = system.surface.fractions(q[2], system.up_in_body(q))
+    fractions = surface.fractions(floating.params("surface"), q[2], system.up_in_body(q))
     volumes = np.array([link.volume for link in floating.links])
     submerged = float(fractions @ volumes)
     assert submerged == pytest.approx(floating.mass / RHO, rel=1e-4)  # Archimedes
@@ -73,7 +73,7 @@ def test_the_bluerov2_floats_with_its_weight_of_water_submerged(bluerov2):
 def test_the_surface_survives_the_build_artifact(bluerov2, tmp_path):
     from urblc.compile.artifact import load, save
 
-    save(dataclasses.replace(bluerov2, surface=-2.5), tmp_path / "s.urblc")
-    assert load(tmp_path / "s.urblc").surface == -2.5
-    save(dataclasses.replace(bluerov2, surface=None), tmp_path / "d.urblc")
-    assert load(tmp_path / "d.urblc").surface is None
+    save(with_water(bluerov2, surface=-2.5), tmp_path / "s.urblc")
+    assert float(load(tmp_path / "s.urblc").params("surface").level) == -2.5
+    save(with_water(bluerov2, surface=None), tmp_path / "d.urblc")
+    assert load(tmp_path / "d.urblc").params("surface") is None

@@ -1311,7 +1311,7 @@ def test_bad_fossen_section(folder: Path, case: Bad) -> None:
 
 def test_good_fossen_section_compiles(folder: Path) -> None:
     vehicle = compile_path(write(folder, GOOD_FOSSEN))
-    assert vehicle.fossen is not None
+    assert vehicle.params("fossen") is not None
     np.testing.assert_allclose(
-        np.diag(vehicle.fossen.added_mass), [5.5, 12.7, 14.6, 0.12, 0.12, 0.12]
+        np.diag(vehicle.params("fossen").added_mass), [5.5, 12.7, 14.6, 0.12, 0.12, 0.12]
     )

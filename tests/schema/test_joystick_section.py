@@ -397,12 +397,11 @@ def _rewrite_header(src: Path, dst: Path, change) -> Path:
     return dst
 
 
-def test_artifact_without_a_mapping_gets_the_default(
-    custom: CompiledVehicle, tmp_path: Path
-) -> None:
+def test_artifact_without_a_mapping_is_corrupted(custom: CompiledVehicle, tmp_path: Path) -> None:
     save(custom, tmp_path / "v.urblc")
     old = _rewrite_header(tmp_path / "v.urblc", tmp_path / "old.urblc", lambda h: h.pop("joystick"))
-    assert load(old).joystick == default_mapping()
+    with pytest.raises(ArtifactError, match=r"corrupted urblc build artifact \('joystick'\)"):
+        load(old)
 
 
 @pytest.mark.parametrize(

@@ -1,7 +1,8 @@
 """The build artifact: one ``.npz`` file (no pickle) that ``urblc run`` loads without URDF tools.
 
-It holds the Pinocchio model as Pinocchio's own text archive, the field and thruster
-arrays, and a JSON header with a format version. The allocation is recomputed on load
+It holds the Pinocchio model as Pinocchio's own text archive, the body and thruster
+arrays, each force model's arrays under ``model.<name>.<field>`` (its ``Params``), and a
+JSON header with a format version and the models' names. The allocation is recomputed on load
 (it is a pure function of what is stored).
 """
 
@@ -15,16 +16,16 @@ from typing import Any, cast
 import numpy as np
 
 from urblc.atomic import atomic_write
-from urblc.compile.fossen import FossenTerms
 from urblc.compile.hydro import LinkField
 from urblc.compile.lumped import LumpedBody
 from urblc.compile.thrusters import ThrusterParams, ThrusterTable
 from urblc.compile.vehicle import CompiledVehicle
 from urblc.errors import ArtifactError
+from urblc.models.base import CompiledModel
 
 FORMAT = "urblc-artifact"
-VERSION = 4  # 2: current, surface, drag tensors; 3: Fossen, lumped, k_q, reverse, ESC, tables;
-# 4: sea floor
+VERSION = 5  # 5: one container; each force model's arrays under model.<name>.<field>
+# (2: current, surface, drag tensors; 3: Fossen, lumped, thruster extensions; 4: sea floor)
 
 
 def save(vehicle: CompiledVehicle, path: Path) -> None:
@@ -39,9 +40,7 @@ def save(vehicle: CompiledVehicle, path: Path) -> None:
         "unmodelled_links": vehicle.unmodelled_links,
         "source": vehicle.source,
         "profiles_dir": vehicle.profiles_dir,
-        "surface": vehicle.surface,
-        "floor": vehicle.floor,
-        "fossen": None if vehicle.fossen is None else {"coriolis": vehicle.fossen.coriolis},
+        "models": [m.name for m in vehicle.models],
         "lumped": vehicle.lumped is not None,
         "joystick": vehicle.joystick,
         "scalars": {
@@ -58,11 +57,7 @@ def save(vehicle: CompiledVehicle, path: Path) -> None:
         "header": np.array(json.dumps(header, sort_keys=True)),
         "model": np.array(vehicle.model.saveToString()),
         "urdf": np.array(vehicle.urdf_text),
-        "damping": vehicle.damping,
-        "buoyancy": vehicle.buoyancy,
         "cg": vehicle.cg,
-        "current": vehicle.current,
-        "contact_points": vehicle.contact_points,
         "thruster_axes": vehicle.thruster_axes,
         "thruster_positions": vehicle.thruster_positions,
         "initial_position": vehicle.initial_position,
@@ -83,9 +78,9 @@ def save(vehicle: CompiledVehicle, path: Path) -> None:
     }
     for name in ThrusterParams.FIELDS:
         arrays[f"thruster_{name}"] = getattr(vehicle.thrusters, name)
-    if vehicle.fossen is not None:
-        for name in FOSSEN_SHAPES:
-            arrays[f"fossen_{name}"] = getattr(vehicle.fossen, name)
+    for m in vehicle.models:
+        for key, value in m.params._asdict().items():
+            arrays[f"model.{m.name}.{key}"] = np.asarray(value)
     if vehicle.lumped is not None:
         arrays["lumped_mass_matrix"] = vehicle.lumped.mass_matrix
         arrays["lumped_gravity"] = vehicle.lumped.gravity
@@ -101,23 +96,20 @@ def save(vehicle: CompiledVehicle, path: Path) -> None:
         np.savez(out, **cast(dict[str, Any], arrays))
 
 
-FOSSEN_SHAPES = {
-    "added_mass": (6, 6),
-    "linear_damping": (6, 6),
-    "quadratic_damping": (6,),
-    "point": (3,),
-}
+def _numbers(name: str, array: np.ndarray, shape: tuple | None = None) -> None:
+    """A finite numeric array (of ``shape``, if given); ValueError naming it otherwise."""
+    if (shape is not None and array.shape != shape) or array.dtype.kind not in "fi":
+        raise ValueError(f"{name} is {array.dtype} {array.shape}, expected numbers {shape or ''}")
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} has non-finite values")
 
 
 def _check_arrays(arrays: dict[str, np.ndarray], header: dict) -> None:
-    """Every array has the shape and kind ``save`` writes; header fields have their types."""
+    """Every core array has the shape and kind ``save`` writes; header fields their types."""
     n = len(header["thruster_names"])
     links = len(header["link_names"])
     shapes = {
-        "damping": (6, 6),
-        "buoyancy": (6, 3),
         "cg": (3,),
-        "current": arrays["current"].shape if arrays["current"].ndim == 2 else (3,),
         "thruster_axes": (n, 3),
         "thruster_positions": (n, 3),
         "initial_position": (3,),
@@ -125,41 +117,50 @@ def _check_arrays(arrays: dict[str, np.ndarray], header: dict) -> None:
         "link_table": (links, 18),
         **{f"thruster_{name}": (n,) for name in ThrusterParams.FIELDS},
         "thruster_tables": (arrays["thruster_tables"].shape[0], 4),
-        "contact_points": (arrays["contact_points"].shape[0], 3),
     }
-    fossen = header["fossen"]
-    if fossen is not None and not (
-        isinstance(fossen, dict) and isinstance(fossen.get("coriolis"), bool)
-    ):
-        raise ValueError(f"header fossen is {fossen!r}, expected null or {{'coriolis': bool}}")
-    if fossen is not None:
-        shapes.update({f"fossen_{name}": shape for name, shape in FOSSEN_SHAPES.items()})
     if not isinstance(header["lumped"], bool):
         raise ValueError(f"header lumped is {header['lumped']!r}, expected true or false")
     if header["lumped"]:
         shapes.update({"lumped_mass_matrix": (6 + n, 6 + n), "lumped_gravity": (6, 3)})
-    current = arrays["current"]
-    if not (current.shape == (3,) or (current.ndim == 2 and current.shape[1] == 4)):
-        raise ValueError(f"current has shape {current.shape}, expected (3,) or (m, 4)")
     for name, shape in shapes.items():
-        array = arrays[name]
-        if array.shape != shape or array.dtype.kind not in "fi":
-            raise ValueError(f"{name} is {array.dtype} {array.shape}, expected numbers {shape}")
-        if not np.all(np.isfinite(array)):
-            raise ValueError(f"{name} has non-finite values")
+        _numbers(name, arrays[name], shape)
     for key, value in header["scalars"].items():
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise ValueError(f"header scalar {key} is {value!r}, expected a number")
-    for key in ("surface", "floor"):
-        value = header[key]
-        if value is not None and (isinstance(value, bool) or not isinstance(value, int | float)):
-            raise ValueError(f"header {key} is {value!r}, expected a number or null")
     for key in ("name", "description", "source", "profiles_dir"):
         if not isinstance(header[key], str):
             raise ValueError(f"header {key} is {header[key]!r}, expected text")
-    for key in ("thruster_names", "link_names", "unmodelled_links"):
+    for key in ("thruster_names", "link_names", "unmodelled_links", "models"):
         if not isinstance(header[key], list) or not all(isinstance(i, str) for i in header[key]):
             raise ValueError(f"header {key} must be a list of names")
+
+
+def _models(
+    path: Path, arrays: dict[str, np.ndarray], names: list[str]
+) -> tuple[CompiledModel, ...]:
+    """Each stored force model's arrays, checked by the generic rules and its own."""
+    from urblc.models import by_name, registered
+
+    out = []
+    for name in names:
+        try:
+            model = by_name(name)
+        except KeyError:
+            known = ", ".join(m.name for m in registered())
+            raise ArtifactError(
+                f"{path}: built with a force model '{name}' this urblc does not have (it has "
+                f"{known}); rebuild it with `urblc build`"
+            ) from None
+        fields = {}
+        for key in model.params._fields:  # type: ignore[attr-defined]
+            array = arrays[f"model.{name}.{key}"]
+            _numbers(f"model.{name}.{key}", array)
+            fields[key] = array
+        params = model.params(**fields)
+        if model.check is not None:
+            model.check(params)
+        out.append(CompiledModel(model, params))
+    return tuple(out)
 
 
 def _tables(rows: np.ndarray, n: int) -> tuple[ThrusterTable | None, ...]:
@@ -183,102 +184,97 @@ def _tables(rows: np.ndarray, n: int) -> tuple[ThrusterTable | None, ...]:
 
 def _joystick(header: dict) -> dict[str, Any]:
     """The header's joystick mapping, checked (an older artifact without one: the default)."""
-    from urblc.runtime.joystick import check_mapping
+    from urblc.schema.joymap import check_mapping
 
-    if "joystick" not in header:
-        from urblc.schema.joystick import default_mapping
-
-        return default_mapping()
     mapping = header["joystick"]
     check_mapping(mapping)  # ValueError: reported as a corrupted artifact
     return mapping
 
 
-def load(path: Path) -> CompiledVehicle:
-    """Read an artifact written by ``save``; any problem is one ``ArtifactError`` line."""
-    import pinocchio as pin
-
-    path = Path(path)
+def _read(path: Path) -> dict[str, np.ndarray]:
+    """The arrays of an ``.npz`` file; ``ArtifactError`` if it is not one."""
     if path.exists() and not zipfile.is_zipfile(path):
         raise ArtifactError(f"{path}: not a urblc build artifact (not a zip/.npz file)")
     try:
         with np.load(path, allow_pickle=False) as npz:
-            arrays = {key: npz[key] for key in npz.files}
+            return {key: npz[key] for key in npz.files}
     except FileNotFoundError:
         raise ArtifactError(f"{path}: build artifact not found") from None
     except (OSError, ValueError, zipfile.BadZipFile, EOFError) as err:
         raise ArtifactError(f"{path}: not a urblc build artifact ({err})") from None
+
+
+def _header(path: Path, arrays: dict[str, np.ndarray]) -> dict:
+    """The JSON header, of this format and version."""
     if "header" not in arrays:
         raise ArtifactError(f"{path}: not a urblc build artifact (no urblc header)")
+    header = json.loads(str(arrays["header"]))
+    if not isinstance(header, dict) or header.get("format") != FORMAT:
+        raise ArtifactError(f"{path}: not a urblc build artifact")
+    if header.get("version") != VERSION:
+        raise ArtifactError(
+            f"{path}: artifact format version {header.get('version')} is from another urblc "
+            f"(this one reads version {VERSION}); rebuild it with `urblc build`"
+        )
+    return header
+
+
+def _vehicle(path: Path, arrays: dict[str, np.ndarray], header: dict) -> CompiledVehicle:
+    """The vehicle an artifact's arrays and header describe (checked)."""
+    import pinocchio as pin
+
+    model = pin.Model()
+    model.loadFromString(str(arrays["model"]))
+    scalars = header["scalars"]
+    links = [
+        LinkField(name, row[0], row[1], row[2:5], row[5:8], row[8:17].reshape(3, 3), row[17])
+        for name, row in zip(header["link_names"], arrays["link_table"], strict=True)
+    ]
+    _check_arrays(arrays, header)
+    thrusters = ThrusterParams(
+        **{name: arrays[f"thruster_{name}"] for name in ThrusterParams.FIELDS},
+        tables=_tables(arrays["thruster_tables"], len(header["thruster_names"])),
+    )
+    lumped = (
+        LumpedBody(arrays["lumped_mass_matrix"], arrays["lumped_gravity"])
+        if header["lumped"]
+        else None
+    )
+    return CompiledVehicle(
+        name=header["name"],
+        description=header["description"],
+        model=model,
+        fluid_density=scalars["fluid_density"],
+        gravity=scalars["gravity"],
+        links=links,
+        unmodelled_links=header["unmodelled_links"],
+        mass=scalars["mass"],
+        cg=arrays["cg"],
+        thruster_names=header["thruster_names"],
+        thrusters=thrusters,
+        thruster_axes=arrays["thruster_axes"],
+        thruster_positions=arrays["thruster_positions"],
+        step=scalars["step"],
+        control_period=scalars["control_period"],
+        output_period=scalars["output_period"],
+        tolerance=scalars["tolerance"],
+        initial_position=arrays["initial_position"],
+        initial_rpy=arrays["initial_rpy"],
+        urdf_text=str(arrays["urdf"]),
+        source=header["source"],
+        profiles_dir=header["profiles_dir"],
+        joystick=_joystick(header),
+        models=_models(path, arrays, header["models"]),
+        lumped=lumped,
+    )
+
+
+def load(path: Path) -> CompiledVehicle:
+    """Read an artifact written by ``save``; any problem is one ``ArtifactError`` line."""
+    path = Path(path)
+    arrays = _read(path)
     try:
-        header = json.loads(str(arrays["header"]))
-        if not isinstance(header, dict) or header.get("format") != FORMAT:
-            raise ArtifactError(f"{path}: not a urblc build artifact")
-        if header.get("version") != VERSION:
-            raise ArtifactError(
-                f"{path}: artifact format version {header.get('version')}, this urblc reads "
-                f"version {VERSION}; rebuild it with `urblc build`"
-            )
-        model = pin.Model()
-        model.loadFromString(str(arrays["model"]))
-        scalars = header["scalars"]
-        table = arrays["link_table"]
-        links = [
-            LinkField(name, row[0], row[1], row[2:5], row[5:8], row[8:17].reshape(3, 3), row[17])
-            for name, row in zip(header["link_names"], table, strict=True)
-        ]
-        _check_arrays(arrays, header)
-        thrusters = ThrusterParams(
-            **{name: arrays[f"thruster_{name}"] for name in ThrusterParams.FIELDS},
-            tables=_tables(arrays["thruster_tables"], len(header["thruster_names"])),
-        )
-        joystick = _joystick(header)
-        fossen = (
-            FossenTerms(
-                **{name: arrays[f"fossen_{name}"] for name in FOSSEN_SHAPES},
-                coriolis=header["fossen"]["coriolis"],
-            )
-            if header["fossen"] is not None
-            else None
-        )
-        lumped = (
-            LumpedBody(arrays["lumped_mass_matrix"], arrays["lumped_gravity"])
-            if header["lumped"]
-            else None
-        )
-        return CompiledVehicle(
-            name=header["name"],
-            description=header["description"],
-            model=model,
-            fluid_density=scalars["fluid_density"],
-            gravity=scalars["gravity"],
-            current=arrays["current"],
-            surface=header["surface"],
-            floor=header["floor"],
-            contact_points=arrays["contact_points"],
-            links=links,
-            unmodelled_links=header["unmodelled_links"],
-            damping=arrays["damping"],
-            buoyancy=arrays["buoyancy"],
-            mass=scalars["mass"],
-            cg=arrays["cg"],
-            thruster_names=header["thruster_names"],
-            thrusters=thrusters,
-            thruster_axes=arrays["thruster_axes"],
-            thruster_positions=arrays["thruster_positions"],
-            step=scalars["step"],
-            control_period=scalars["control_period"],
-            output_period=scalars["output_period"],
-            tolerance=scalars["tolerance"],
-            initial_position=arrays["initial_position"],
-            initial_rpy=arrays["initial_rpy"],
-            urdf_text=str(arrays["urdf"]),
-            source=header["source"],
-            profiles_dir=header["profiles_dir"],
-            joystick=joystick,
-            fossen=fossen,
-            lumped=lumped,
-        )
+        return _vehicle(path, arrays, _header(path, arrays))
     except ArtifactError:
         raise
     except (

@@ -8,6 +8,8 @@ import numpy as np
 
 from urblc.compile.thrusters import REACHABLE_MIN
 from urblc.compile.vehicle import CompiledVehicle
+from urblc.models import linear_terms, registered
+from urblc.models.base import ModelSummary
 
 AXES = ("surge", "sway", "heave", "roll", "pitch", "yaw")
 UNITS = ("N", "N", "N", "N·m", "N·m", "N·m")
@@ -82,38 +84,30 @@ def thruster_models(vehicle: CompiledVehicle) -> list[str]:
 
 
 def linear_damping(vehicle: CompiledVehicle) -> np.ndarray:
-    """6×6 linear damping at the root: the field's drag plus Fossen's D_l."""
-    if vehicle.fossen is None:
-        return vehicle.damping
-    return vehicle.damping + vehicle.fossen.linear_damping
+    """6×6 linear damping at the root: every force model's constant part summed."""
+    return linear_terms(vehicle.models)[0]
+
+
+def model_summaries(vehicle: CompiledVehicle) -> list[ModelSummary]:
+    """Each registered model's part of the summary (also of models this vehicle lacks)."""
+    present = {m.name: m.params for m in vehicle.models}
+    return [
+        model.summary(present.get(model.name), vehicle)
+        for model in registered()
+        if model.summary is not None
+    ]
 
 
 def water(vehicle: CompiledVehicle) -> str:
-    """The run's water in one line: surface, floor, current."""
-    parts = []
-    if vehicle.surface is None:
-        parts.append("no surface (deep water)")
-    else:
-        parts.append(f"surface at z = {vehicle.surface:g} m")
-    if vehicle.floor is not None:
-        assert vehicle.surface is not None  # the schema asks for both
-        parts.append(
-            f"floor {vehicle.surface - vehicle.floor:g} m below it "
-            f"({len(vehicle.contact_points)} contact points)"
-        )
-    if vehicle.current.ndim == 2:
-        parts.append(f"current: a time series of {len(vehicle.current)} rows")
-    elif np.any(vehicle.current):
-        parts.append("current (" + ", ".join(f"{c:g}" for c in vehicle.current) + ") m/s")
-    else:
-        parts.append("no current")
-    return ", ".join(parts)
+    """The run's water in one line (surface, floor, current: the models' words)."""
+    return ", ".join(word for part in model_summaries(vehicle) for word in part.water)
 
 
 def summary(vehicle: CompiledVehicle) -> dict[str, Any]:
     """Machine-readable summary (``urblc build --json``)."""
     alloc = vehicle.allocation
     water_mass = vehicle.fluid_density * vehicle.volume
+    parts = model_summaries(vehicle)
     return {
         "name": vehicle.name,
         "description": vehicle.description,
@@ -131,16 +125,9 @@ def summary(vehicle: CompiledVehicle) -> dict[str, Any]:
         "center_of_gravity_m": vehicle.cg.tolist(),
         "center_of_buoyancy_m": vehicle.cb.tolist(),
         "righting_moment_Nm_per_rad": righting_moment(vehicle),
-        "surface_m": vehicle.surface,
-        "floor_m": vehicle.floor,
-        "contact_points": len(vehicle.contact_points),
-        "current_m_s": vehicle.current.tolist(),
-        "hydrodynamics": "field + fossen" if vehicle.fossen is not None else "field",
+        "force_models": [m.name for m in vehicle.models],
+        **{key: value for part in parts for key, value in part.json.items()},
         "linear_damping": linear_damping(vehicle).tolist(),
-        "added_mass": None if vehicle.fossen is None else vehicle.fossen.added_mass.tolist(),
-        "quadratic_damping": None
-        if vehicle.fossen is None
-        else vehicle.fossen.quadratic_damping.tolist(),
         "thrusters": vehicle.thruster_names,
         "thruster_models": thruster_models(vehicle),
         "allocation_matrix": alloc.matrix.tolist(),
@@ -149,7 +136,7 @@ def summary(vehicle: CompiledVehicle) -> dict[str, Any]:
         "max_wrench": dict(zip(AXES, alloc.wrench_max.tolist(), strict=True)),
         "max_thrust_N": alloc.thrust_max.tolist(),
         "min_thrust_N": alloc.thrust_min.tolist(),
-        "warnings": warnings(vehicle),
+        "warnings": warnings(vehicle) + [w for part in parts for w in part.warnings],
     }
 
 
@@ -181,11 +168,8 @@ def format_summary(vehicle: CompiledVehicle) -> str:
     ]
     diag = ", ".join(f"{d:.3g}" for d in np.diag(linear_damping(vehicle)))
     lines.append(f"  linear damping      diag ({diag}) N·s/m, N·m·s/rad at the root")
-    if vehicle.fossen is not None:
-        added = ", ".join(f"{d:.3g}" for d in np.diag(vehicle.fossen.added_mass))
-        quad = ", ".join(f"{d:.3g}" for d in vehicle.fossen.quadratic_damping)
-        lines.append(f"  added mass (Fossen) diag ({added}) kg, kg·m² at the root")
-        lines.append(f"  quadratic damping   ({quad}) N·s²/m², N·m·s²/rad² (Fossen)")
+    for part in model_summaries(vehicle):
+        lines.extend(f"  {label:<19} {text}" for label, text in part.lines)
     if vehicle.thruster_names:
         names = vehicle.thruster_names
         for k, text in enumerate(s["thruster_models"]):

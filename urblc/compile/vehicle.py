@@ -8,18 +8,16 @@ rotors spin.
 
 from __future__ import annotations
 
-import itertools
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from urblc.compile.fossen import FossenTerms, fossen_terms
-from urblc.compile.hydro import LinkField, buoyancy_matrix, centre_of_buoyancy, damping_matrix
+from urblc.compile.hydro import LinkField, centre_of_buoyancy
 from urblc.compile.lumped import LumpedBody
 from urblc.compile.thrusters import Allocation, ThrusterParams, ThrusterTable, allocation
-from urblc.errors import SpecError
+from urblc.models.base import CompileContext, CompiledModel
 
 if TYPE_CHECKING:  # the schema (pydantic models) is not needed to run an artifact
     from urblc.schema.vehicle import LoadedVehicle, Thruster
@@ -27,19 +25,21 @@ if TYPE_CHECKING:  # the schema (pydantic models) is not needed to run an artifa
 
 @dataclass(frozen=True)
 class CompiledVehicle:
-    """Everything a run needs; serialisable (see ``urblc.compile.artifact``)."""
+    """Everything a run needs; serialisable (see ``urblc.compile.artifact``).
+
+    The body (Pinocchio model, mass, centre of gravity, links), the thrusters (layout,
+    constants, allocation), the run's defaults, and the compiled force models
+    (``models``: field, surface, sea floor, current, Fossen, ... as registered in
+    ``urblc.models``, each with its own arrays).
+    """
 
     name: str
     description: str
     model: Any  # pinocchio.Model: free-flyer root + one revolute joint per rotor
     fluid_density: float  # [kg/m³]
     gravity: float  # [m/s²]
-    current: np.ndarray  # [m/s] water velocity, world frame: (3,), or rows [t, vx, vy, vz]
-    surface: float | None  # [m] height of the free surface (None: deep water)
     links: list[LinkField]
     unmodelled_links: list[str]  # links with mass but no hydrodynamics entry
-    damping: np.ndarray  # 6×6, field drag wrench at the root = −D ν
-    buoyancy: np.ndarray  # 6×3, buoyancy wrench at the root = K e
     mass: float  # [kg] including rotors
     cg: np.ndarray  # [m] centre of gravity, root frame
     thruster_names: list[str]
@@ -58,26 +58,22 @@ class CompiledVehicle:
     # resolved joystick section (``JoystickSpec.mapping()``), plain JSON-able data that
     # ``urblc.runtime.joystick.JoystickMap`` reads
     joystick: dict[str, Any]
-    fossen: FossenTerms | None = None  # added mass, Coriolis, damping (None: field only)
+    models: tuple[CompiledModel, ...] = ()  # the force models present, in registry order
     # one rigid body with rotor spins as states (``urblc.compile.lumped``); None: the
     # multibody model (root + one revolute joint per rotor)
     lumped: LumpedBody | None = None
-    floor: float | None = None  # [m] height of the sea floor (None: no floor)
-    # points where the vehicle can touch the floor, root frame [m] (``contact_points``)
-    contact_points: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     allocation: Allocation = field(init=False)
 
     def __post_init__(self) -> None:
         alloc = allocation(self.thrusters, self.thruster_axes, self.thruster_positions, self.cg)
         object.__setattr__(self, "allocation", alloc)
 
-    def current_at(self, t: float | np.ndarray) -> np.ndarray:
-        """Water velocity in the world at time(s) t [m/s]: shape (3,) or (len(t), 3)."""
-        t = np.asarray(t, dtype=float)
-        if self.current.ndim == 1:
-            return np.broadcast_to(self.current, (*t.shape, 3)).copy()
-        times = self.current[:, 0]
-        return np.stack([np.interp(t, times, self.current[:, i]) for i in (1, 2, 3)], axis=-1)
+    def params(self, name: str) -> Any:
+        """The arrays of the force model ``name``, or None if this vehicle has none."""
+        for m in self.models:
+            if m.name == name:
+                return m.params
+        return None
 
     @property
     def volume(self) -> float:
@@ -151,43 +147,10 @@ def _area_tensor(area, rotation: np.ndarray) -> np.ndarray:
     return float(area) * np.eye(3)
 
 
-def contact_points(model, info, links: list[LinkField]) -> np.ndarray:
-    """Where the vehicle can touch a floor, root frame [m].
-
-    The points of every link's URDF collision shapes (``urblc.compile.urdf.shape_points``);
-    a modelled link without such shapes stands on the corners of the cube of its volume
-    around its centre of buoyancy, the body the free surface sees.
-    """
-    import pinocchio as pin
-
-    points = []
-    for name, local in info.collisions.items():
-        X = model.frames[model.getFrameId(name, pin.FrameType.BODY)].placement
-        points.append(local @ X.rotation.T + X.translation)
-    for link in links:
-        if link.name not in info.collisions and link.volume > 0:
-            corners = np.array(list(itertools.product((-0.5, 0.5), repeat=3)))
-            points.append(link.cob + np.cbrt(link.volume) * corners)
-    return np.vstack(points) if points else np.zeros((0, 3))
-
-
-def compile_vehicle(loaded: LoadedVehicle) -> CompiledVehicle:
-    """Validate the overlay against the URDF and build the model and its force terms."""
-    import pinocchio as pin
-
-    from urblc.compile.urdf import build_model, link_placement, read_urdf
-
-    spec, lines = loaded.spec, loaded.lines
-    info = read_urdf(loaded.urdf_path)
-    model = build_model(info, spec.water.gravity)
-
-    def placement(link: str, loc: tuple):
-        return link_placement(
-            model, info.path, link, ".".join(map(str, loc)), lines.line_of(loc), loaded.path
-        )
-
+def _links(loaded: LoadedVehicle, info, placement) -> list[LinkField]:
+    """Each modelled link's mass, volume, centres and drag in the root frame."""
     links: list[LinkField] = []
-    for name, hydro in spec.links.items():
+    for name, hydro in loaded.spec.links.items():
         X = placement(name, ("links", name))
         inertial = info.links[name]
         com = X.act(inertial.com)
@@ -208,15 +171,15 @@ def compile_vehicle(loaded: LoadedVehicle) -> CompiledVehicle:
                 rotational_drag=hydro.rotational_drag,
             )
         )
-    unmodelled = [
-        name
-        for name, inertial in info.links.items()
-        if inertial.mass > 0 and name not in spec.links
-    ]
+    return links
 
-    names = list(spec.thrusters)
-    axes = np.zeros((len(names), 3))
-    positions = np.zeros((len(names), 3))
+
+def _add_rotors(model, spec, placement) -> tuple[np.ndarray, np.ndarray]:
+    """One revolute joint per thruster (a thin disc about its axis); their axes, centres."""
+    import pinocchio as pin
+
+    axes = np.zeros((len(spec.thrusters), 3))
+    positions = np.zeros((len(spec.thrusters), 3))
     for j, (name, thruster) in enumerate(spec.thrusters.items()):
         X = placement(thruster.link, ("thrusters", name, "link"))
         axes[j] = X.rotation @ np.array(thruster.axis)
@@ -229,45 +192,62 @@ def compile_vehicle(loaded: LoadedVehicle) -> CompiledVehicle:
         )
         model.appendBodyToJoint(jid, pin.Inertia(0.0, np.zeros(3), inertia), pin.SE3.Identity())
         model.addJointFrame(jid)
+    return axes, positions
+
+
+def compile_models(ctx: CompileContext) -> tuple[CompiledModel, ...]:
+    """Every registered force model's compile step; those the overlay asks for."""
+    from urblc.models import registered
+
+    out = []
+    for model in registered():
+        params = model.compile(ctx)
+        if params is not None:
+            out.append(CompiledModel(model, params))
+    return tuple(out)
+
+
+def compile_vehicle(loaded: LoadedVehicle) -> CompiledVehicle:
+    """Validate the overlay against the URDF and build the model and its force models."""
+    import pinocchio as pin
+
+    from urblc.compile.urdf import build_model, link_placement, read_urdf
+
+    spec, lines = loaded.spec, loaded.lines
+    info = read_urdf(loaded.urdf_path)
+    model = build_model(info, spec.water.gravity)
+
+    def placement(link: str, loc: tuple):
+        return link_placement(
+            model, info.path, link, ".".join(map(str, loc)), lines.line_of(loc), loaded.path
+        )
+
+    links = _links(loaded, info, placement)
+    unmodelled = [
+        name
+        for name, inertial in info.links.items()
+        if inertial.mass > 0 and name not in spec.links
+    ]
+    axes, positions = _add_rotors(model, spec, placement)
     data = model.createData()
-    q0 = pin.neutral(model)
-    cg = np.array(pin.centerOfMass(model, data, q0))
+    cg = np.array(pin.centerOfMass(model, data, pin.neutral(model)))
     mass = float(data.mass[0])
-
-    floor, contacts = None, np.zeros((0, 3))
-    if spec.water.depth is not None:
-        contacts = contact_points(model, info, links)
-        assert spec.water.surface is not None  # the schema asks for both
-        floor = spec.water.surface - spec.water.depth
-        start = spec.initial.position[2]
-        if start < floor:
-            raise SpecError(
-                loaded.path,
-                "initial.position",
-                f"the run would start at z = {start:g} m, under the sea floor at z = "
-                f"{floor:g} m (water.surface − water.depth); start higher or give a larger "
-                "water.depth",
-                lines.line_of(("initial", "position")),
-            )
-
+    water = spec.water
+    ctx = CompileContext(
+        loaded, model, info, links, mass, cg, water.density, water.gravity, loaded.sections
+    )
     sim = spec.simulation
     return CompiledVehicle(
         name=spec.name,
         description=spec.description,
         model=model,
-        fluid_density=spec.water.density,
-        gravity=spec.water.gravity,
-        current=np.array(spec.water.current, dtype=float).reshape(-1)
-        if isinstance(spec.water.current, tuple)
-        else np.array(spec.water.current, dtype=float).reshape(-1, 4),
-        surface=spec.water.surface,
+        fluid_density=water.density,
+        gravity=water.gravity,
         links=links,
         unmodelled_links=unmodelled,
-        damping=damping_matrix(links),
-        buoyancy=buoyancy_matrix(links, spec.water.density, spec.water.gravity),
         mass=mass,
         cg=cg,
-        thruster_names=names,
+        thruster_names=list(spec.thrusters),
         thrusters=_thruster_params(list(spec.thrusters.values())),
         thruster_axes=axes,
         thruster_positions=positions,
@@ -281,9 +261,7 @@ def compile_vehicle(loaded: LoadedVehicle) -> CompiledVehicle:
         source=str(loaded.path),
         profiles_dir=str(loaded.profiles_dir),
         joystick=spec.joystick.mapping(),
-        fossen=fossen_terms(spec.fossen) if spec.fossen is not None else None,
-        floor=floor,
-        contact_points=contacts,
+        models=compile_models(ctx),
     )
 
 

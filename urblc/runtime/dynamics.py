@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from urblc.compile.vehicle import CompiledVehicle
-from urblc.runtime.forces import FieldModel, ForceModel
+from urblc.models import linear_terms, time_varying, water_velocity
 from urblc.runtime.propeller import PropellerModel
 
 
@@ -33,38 +33,28 @@ def world_to_body(quat: np.ndarray, vec: np.ndarray) -> np.ndarray:
 
 
 class System:
-    """State layout, derivative and stiff-part solves for one compiled vehicle."""
+    """State layout, derivative and stiff-part solves for one compiled vehicle.
 
-    def __init__(self, vehicle: CompiledVehicle, forces: list[ForceModel] | None = None) -> None:
+    The force models are the vehicle's (``CompiledVehicle.models``), taken as they come:
+    their constant damping and buoyancy summed once, their wrenches and Jacobians called
+    through the registry's kernels (``urblc.models.base``), never by name.
+    """
+
+    def __init__(self, vehicle: CompiledVehicle) -> None:
         import pinocchio as pin
 
         self.pin = pin
         self.vehicle = vehicle
         self.model = vehicle.model
         self.data = self.model.createData()
-        self.flow = vehicle.current_at(0.0)  # [m/s] the water's velocity, world frame
-        self.varying_current = vehicle.current.ndim == 2
-        self.surface = None
-        buoyancy = vehicle.buoyancy  # all of it submerged; the surface takes off the rest
-        if vehicle.surface is not None:  # buoyancy per link, by its submerged fraction
-            from urblc.runtime.surface import FreeSurface
-
-            self.surface = FreeSurface(vehicle, vehicle.surface)
-        self.seabed = None
-        if vehicle.floor is not None:  # the vehicle rests where its contact points reach it
-            from urblc.runtime.seabed import Seabed
-
-            self.seabed = Seabed(vehicle, vehicle.floor)
-        self.fossen = None
-        damping = vehicle.damping
-        if vehicle.fossen is not None:  # its linear damping joins the field's
-            from urblc.runtime.fossen import FossenModel
-
-            self.fossen = FossenModel(vehicle.fossen)
-            damping = damping + self.fossen.linear_damping
-        self.forces: list[ForceModel] = (
-            forces if forces is not None else [FieldModel(damping, buoyancy)]
-        )
+        self.models = vehicle.models
+        self.flow = water_velocity(self.models, 0.0)  # [m/s] the water's velocity, world
+        self.time_varying = time_varying(self.models)
+        # the constant linear part: wrench −D ν_r + K e (all links submerged)
+        self.damping, self.buoyancy = linear_terms(self.models)
+        self.wrenches = [(m.model.wrench, m.params) for m in self.models if m.model.wrench]
+        self.jacobians = [(m.model.jacobian, m.params) for m in self.models if m.model.jacobian]
+        self.scratch = np.zeros(6)
         self.prop = PropellerModel(
             vehicle.thrusters, vehicle.thruster_axes, vehicle.thruster_positions
         )
@@ -77,30 +67,35 @@ class System:
             raise ValueError("model must be a free-flyer with one rotor joint per thruster")
         self.ny = self.nv + 2 * n
         self.tau = np.zeros(self.nv)
-        # M: the rigid mass matrix, constant in body axes (rigid vehicle, axisymmetric rotors)
+        self._mass_matrices()
+        # ν̇ ≈ −(M + M_A)⁻¹ D ν: the constant, linear body damping
+        self.body_jacobian = -np.linalg.solve(self.body_mass, self.damping)
+
+    def _mass_matrices(self) -> None:
+        """The rigid mass matrix M, with the models' added mass on the body (if any)."""
+        pin = self.pin
+        # M: constant in body axes (rigid vehicle, axisymmetric rotors)
         if self.lumped is not None:
             M = self.lumped.mass_matrix
         else:
             M = pin.crba(self.model, self.data, pin.neutral(self.model))
             M = np.triu(M) + np.triu(M, 1).T  # CRBA fills the upper triangle
-        self.mass_map = None
+        self.mass_map: np.ndarray | None = None
         self.body_mass = M[:6, :6].copy()  # with the added mass, if any
         total = M.copy()
-        if self.fossen is not None and self.fossen.has_added_mass:
-            self.body_mass += self.fossen.added_mass
-            total[:6, :6] += self.fossen.added_mass
+        added = [m.model.added_mass(m.params) for m in self.models if m.model.added_mass]
+        added_mass = sum(added, np.zeros((6, 6))) if added else None
+        if added_mass is not None and np.any(added_mass != 0):
+            self.body_mass += added_mass
+            total[:6, :6] += added_mass
             if self.lumped is None:
-                from urblc.runtime.fossen import MassMap
-
-                self.mass_map = MassMap(M, self.fossen.added_mass)
+                # ABA solves M a = τ − b; with M_A on the root (M + M_A) v̇ = τ − b, so
+                # v̇ = (M + M_A)⁻¹ M a: one constant matrix, exact and implicit
+                self.mass_map = np.linalg.solve(total, M)
         if self.lumped is not None:  # the closed form of urblc.compile.lumped
             self.momentum = M[:6].copy()  # p = M[:6] v
             self.inverse_mass = np.linalg.inv(total)
             self.gravity = self.lumped.gravity
-        # ν̇ ≈ −(M + M_A)⁻¹ D ν: the constant, linear body damping
-        self.body_jacobian = -np.linalg.solve(
-            self.body_mass, sum((f.damping for f in self.forces), np.zeros((6, 6)))
-        )
 
     # --- state -----------------------------------------------------------------------
     def initial_state(self, position, rpy) -> tuple[np.ndarray, np.ndarray]:
@@ -119,7 +114,7 @@ class System:
 
     def set_time(self, t: float) -> None:
         """Sample time-dependent inputs (the current) for the interval starting at t [s]."""
-        self.flow = self.vehicle.current_at(t)
+        self.flow = water_velocity(self.models, t)
 
     def relative_twist(self, q: np.ndarray, nu: np.ndarray) -> np.ndarray:
         """Body twist relative to the water (the current only moves the linear part)."""
@@ -152,18 +147,12 @@ class System:
         wrench = p.Bt @ np.concatenate((thrust, p.dir * load))
         if p.has_table:  # a table's reaction torque, about each axis
             wrench = wrench + p.Bt[:, n:] @ p.table_torque(volt)
-        for force in self.forces:
-            wrench = wrench + force.wrench(rel, up, t)
-        if self.surface is not None:
-            lost = self.surface.wrench(q[2], up)
-            if lost is not None:
-                wrench = wrench + lost
-        if self.seabed is not None:
-            contact = self.seabed.contact(q[2], up, nu)
-            if contact is not None:
-                wrench = wrench + contact[0]
-        if self.fossen is not None:
-            wrench = wrench + self.fossen.wrench(rel, self.flow_in_body(q))
+        wrench = wrench + self.buoyancy @ up - self.damping @ rel
+        flow = self.flow_in_body(q)
+        out = self.scratch
+        for kernel, params in self.wrenches:
+            if kernel(params, q, nu, rel, up, flow, out):
+                wrench = wrench + out
         if self.lumped is not None:  # the multibody's gravity, folded like buoyancy
             wrench = wrench + self.gravity @ up
         tau[:6] = wrench
@@ -192,7 +181,7 @@ class System:
             rhs[:6] -= bias
             return self.inverse_mass @ rhs
         acc = self.pin.aba(self.model, self.data, q, v, tau)
-        return acc if self.mass_map is None else self.mass_map(acc)
+        return acc if self.mass_map is None else self.mass_map @ acc
 
     def integrate(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """The configuration q ⊕ dq: SE(3) exponential for the root, plain rotor angles."""
@@ -203,32 +192,25 @@ class System:
         out[7:] = q[7:] + dq[6:]
         return out
 
-    def body_jacobian_at(self, q: np.ndarray, nu: np.ndarray) -> np.ndarray:
-        """∂ν̇/∂ν of the damping at this state.
+    def body_jacobian_at(self, q: np.ndarray, nu: np.ndarray) -> np.ndarray | None:
+        """∂ν̇/∂ν of the damping at this state; None where it is the constant one.
 
-        The constant part, plus Fossen's quadratic damping and the sea floor's damper and
-        friction where they act.
+        The constant part, plus what the models' Jacobians add where they act (Fossen's
+        quadratic damping, the sea floor's damper and friction).
         """
-        quadratic = self.fossen is not None and self.fossen.has_quadratic
-        contact = None
-        if self.seabed is not None:
-            contact = self.seabed.contact(float(q[2]), self.up_in_body(q), nu)
-        if not quadratic and contact is None:
-            return self.body_jacobian
-        jacobian = -sum((f.damping for f in self.forces), np.zeros((6, 6)))
-        if quadratic:
-            assert self.fossen is not None
-            jacobian = jacobian + self.fossen.quadratic_jacobian(self.relative_twist(q, nu))
-        if contact is not None:
-            jacobian = jacobian - contact[1]
+        if not self.jacobians:
+            return None
+        jacobian = -self.damping
+        up = self.up_in_body(q)
+        rel = self.relative_twist(q, nu)
+        active = False
+        # summed last model first: the order of the release before the registry (Fossen's
+        # term before the floor's), so that outputs stayed byte-identical across it
+        for kernel, params in reversed(self.jacobians):
+            active = kernel(params, q, nu, rel, up, jacobian) or active
+        if not active:
+            return None
         return np.linalg.solve(self.body_mass, jacobian)
-
-    def varying_jacobian(self, q: np.ndarray) -> bool:
-        """Whether ``body_jacobian_at`` differs from the constant ``body_jacobian`` here."""
-        if self.fossen is not None and self.fossen.has_quadratic:
-            return True
-        seabed = self.seabed
-        return seabed is not None and seabed.touching(float(q[2]), self.up_in_body(q))
 
     # --- outputs --------------------------------------------------------------------------
     def thruster_outputs(self, q: np.ndarray, y: np.ndarray) -> dict[str, np.ndarray]:

@@ -37,7 +37,6 @@ import math
 import numpy as np
 
 from urblc.runtime.dynamics import System
-from urblc.runtime.forces import FieldModel
 
 GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
 
@@ -52,8 +51,6 @@ class Stepper:
     """
 
     def __init__(self, system: System, h: float, tolerance: float = 1e-6) -> None:
-        if len(system.forces) > 1 or not all(isinstance(f, FieldModel) for f in system.forces):
-            raise ValueError("the fused stepper knows the field model only")
         self.system = system
         self.h = h
         p = system.prop
@@ -61,10 +58,7 @@ class Stepper:
         self.n, self.nv = n, nv
         self.ns = nv + n  # v and currents; then the lagged voltages
         ny = system.ny
-        field = system.forces[0] if system.forces else None
-        assert field is None or isinstance(field, FieldModel)
-        D = field.damping if field is not None else np.zeros((6, 6))
-        K = field.buoyancy if field is not None else np.zeros((6, 3))
+        D, K = system.damping, system.buoyancy  # the models' constant linear part
         w = np.arange(6, nv)  # rotor speeds in z
         i = np.arange(nv, nv + n)  # currents
         V = np.arange(nv + n, ny)  # lagged voltages
@@ -102,9 +96,10 @@ class Stepper:
         for part in (slice(0, 6), slice(nv + 3 * n, nv + 7 * n)):
             L[part, flow] = -L[part, :3]
         self.L = L
-        self.has_current = system.varying_current or bool(np.any(system.flow != 0.0))
-        self.varying_body = system.fossen is not None and system.fossen.has_quadratic
-        self.has_seabed = system.seabed is not None
+        self.has_current = system.time_varying or bool(np.any(system.flow != 0.0))
+        self.wrenches = system.wrenches  # the models' nonlinear wrenches, in registry order
+        self.stiff = bool(system.jacobians)  # some model's Jacobian may join W's body block
+        self.out = np.zeros(6)
         # tau += N @ [thrust; k_m/η v_a slip]
         N = np.zeros((nv, 2 * n))
         N[:6, :n] = p.Bt[:, :n]
@@ -195,19 +190,16 @@ class Stepper:
             tau[:6] += p.Bt[:, n:] @ p.table_torque(volt)
         else:
             tau = lin[:nv] + self.N @ tn
-        if sysm.surface is not None:
-            lost = sysm.surface.wrench(float(q[2]), z[ny : ny + 3])
-            if lost is not None:
-                tau[:6] += lost
-        if sysm.seabed is not None:
-            contact = sysm.seabed.contact(float(q[2]), z[ny : ny + 3], y[:6])
-            if contact is not None:
-                tau[:6] += contact[0]
-        if sysm.fossen is not None:
+        if self.wrenches:
+            up = z[ny : ny + 3]
             flow = z[ny + 3 : ny + 6]
-            rel = y[:6].copy()
+            nu = y[:6]
+            rel = nu.copy()
             rel[:3] -= flow
-            tau[:6] += sysm.fossen.wrench(rel, flow)
+            out = self.out
+            for kernel, params in self.wrenches:
+                if kernel(params, q, nu, rel, up, flow, out):
+                    tau[:6] += out
         acc = sysm.accelerations(q, y[:nv], tau)
         return np.concatenate((acc, lin[self.r_rates])), lin[self.r_va], lin[self.r_slip]
 
@@ -233,9 +225,10 @@ class Stepper:
         p = self.prop
         target = p.target(u)
         f0, va, slip = self.rhs(q, y, target)
-        if self.varying_body or (self.has_seabed and self.system.varying_jacobian(q)):
-            # quadratic damping, the sea floor: W's body block at this state
-            winv = np.linalg.inv(np.eye(6) - GAMMA * h * self.system.body_jacobian_at(q, y[:6]))
+        if self.stiff:  # quadratic damping, the sea floor: W's body block at this state
+            jacobian = self.system.body_jacobian_at(q, y[:6])
+            if jacobian is not None:
+                winv = np.linalg.inv(np.eye(6) - GAMMA * h * jacobian)
         # per-thruster 2×2 blocks of W⁻¹ and the coupling of ω to ν
         s = self.dir * y[6:nv]
         eta = p.eta_factor(s, va)

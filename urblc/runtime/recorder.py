@@ -9,6 +9,7 @@ import numpy as np
 
 from urblc.atomic import atomic_write
 from urblc.compile.vehicle import CompiledVehicle
+from urblc.models import water_velocity
 from urblc.runtime.dynamics import world_to_body
 from urblc.runtime.propeller import PropellerModel
 from urblc.runtime.simulate import Trajectory
@@ -31,7 +32,8 @@ def columns(vehicle: CompiledVehicle, traj: Trajectory) -> tuple[list[str], np.n
     nu = traj.y[:, :6]
     omega = traj.y[:, 6:nv]
     relative = nu.copy()  # the propellers see the flow relative to the water
-    relative[:, :3] -= world_to_body(traj.q[:, 3:7], vehicle.current_at(traj.time).T)
+    flow = water_velocity(vehicle.models, traj.time)
+    relative[:, :3] -= world_to_body(traj.q[:, 3:7], flow.T)
     va = relative @ prop.G.T
     current = traj.y[:, nv : nv + n]
     voltage = traj.y[:, nv + n :]

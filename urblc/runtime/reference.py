@@ -98,7 +98,7 @@ def reference_run(
     while k < steps:
         system.set_time(k * control_period)
         end = k + 1
-        if held_until is not None and not system.varying_current:
+        if held_until is not None and not system.time_varying:
             end = min(steps, held_until(k, control_period))
         # at most ~1 s per call: SciPy's finite-difference Jacobian degrades on long spans
         end = max(min(end, k + max(1, round(1.0 / control_period))), k + 1)

@@ -200,7 +200,7 @@ def simulate(
         upcoming = None
         system.set_time(k * period)  # a current time series is sampled like the commands
         end = k + 1
-        if held is not None and not system.varying_current:
+        if held is not None and not system.time_varying:
             end = max(min(periods, held(k, period)), k + 1)
         due = [times[r] for r in range(row, rows) if row_periods[r] <= end]
         q, y = integrator.advance(q, y, u, k * period, end * period, due, emit)

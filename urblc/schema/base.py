@@ -21,3 +21,15 @@ def _not_bool(value: Any) -> Any:
 Number = Annotated[float, BeforeValidator(_not_bool), Field(allow_inf_nan=False)]
 Positive = Annotated[Number, Field(gt=0)]
 NonNegative = Annotated[Number, Field(ge=0)]
+
+
+def _three_numbers(value: Any) -> Any:
+    if not isinstance(value, list | tuple) or len(value) != 3:
+        raise ValueError("expected 3 numbers [x, y, z]")
+    for item in value:
+        if isinstance(item, bool) or not isinstance(item, int | float):
+            raise ValueError("expected 3 numbers [x, y, z]")
+    return value
+
+
+Vec3 = Annotated[tuple[float, float, float], BeforeValidator(_three_numbers)]

@@ -6,14 +6,16 @@ that the file is up to date, so the documentation cannot drift from the schema.
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 from pydantic import BaseModel
 from pydantic_core import PydanticUndefined
 
+from urblc.models import registered
+from urblc.models.fossen import Fossen
 from urblc.schema.profile import Demand, ProfileSpec, Segment
 from urblc.schema.vehicle import (
-    Fossen,
     InitialPose,
     LinkHydro,
     Motor,
@@ -26,9 +28,22 @@ from urblc.schema.vehicle import (
     Water,
 )
 
+
+def _model_sections() -> list[tuple[str, type[BaseModel]]]:
+    """Each registered force model's keys, titled by where they sit."""
+    out: list[tuple[str, type[BaseModel]]] = []
+    for model in registered():
+        if model.section is not None:
+            where = ".".join(model.section.where) or "top level"
+            title = f"`{where}`" if model.section.where else where
+            out.append((f"{title}: keys of the `{model.name}` force model", model.section.schema))
+    return out
+
+
 SECTIONS: list[tuple[str, type[BaseModel]]] = [
     ("top level of `vehicle.yaml`", VehicleSpec),
     ("`water`", Water),
+    *_model_sections(),
     ("`links.<link name>` (and `defaults.link`)", LinkHydro),
     ("`thrusters.<name>` (and `defaults.thruster`)", Thruster),
     ("`thrusters.<name>.motor`", Motor),
@@ -48,14 +63,12 @@ def _type_name(annotation: Any) -> str:
     text = str(annotation)
     for old, new in (
         ("typing.", ""),
-        ("urblc.schema.vehicle.", ""),
-        ("urblc.schema.profile.", ""),
-        ("urblc.schema.joystick.", ""),
         ("<class '", ""),
         ("'>", ""),
         ("Annotated[", ""),
     ):
         text = text.replace(old, new)
+    text = re.sub(r"urblc(\.[a-z_]+)+\.", "", text)  # the module a type is defined in
     if "tuple[float, float, float]" in text:
         return "[x, y, z]"
     if "Literal[1, -1]" in text:
@@ -86,7 +99,7 @@ def _default(field: Any) -> str:
 # fields whose annotation reads badly when printed
 TYPE_NAMES = {
     ("LinkHydro", "drag_area"): "number or [A_x, A_y, A_z]",
-    ("Water", "current"): "[vx, vy, vz] or rows [t, vx, vy, vz]",
+    ("CurrentSection", "current"): "[vx, vy, vz] or rows [t, vx, vy, vz]",
     ("Fossen", "frame"): "`flu` or `frd`",
     ("Fossen", "added_mass"): "6 numbers or 6×6",
     ("Fossen", "linear_damping"): "6 numbers or 6×6",

@@ -9,26 +9,18 @@ from __future__ import annotations
 import copy
 import itertools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
 from pydantic import BeforeValidator, Field, field_validator, model_validator
 
 from urblc.errors import SpecError
-from urblc.schema.base import Frozen, NonNegative, Number, Positive
+from urblc.models import registered
+from urblc.schema.base import Frozen, NonNegative, Number, Positive, Vec3, _three_numbers
 from urblc.schema.joystick import JoystickSpec
 from urblc.schema.presets import apply_preset
 from urblc.schema.yamlio import KeyPath, LineMap, load_yaml, validate
-
-
-def _three_numbers(value: Any) -> Any:
-    if not isinstance(value, list | tuple) or len(value) != 3:
-        raise ValueError("expected 3 numbers [x, y, z]")
-    for item in value:
-        if isinstance(item, bool) or not isinstance(item, int | float):
-            raise ValueError("expected 3 numbers [x, y, z]")
-    return value
 
 
 def _area(value: Any) -> Any:
@@ -44,51 +36,11 @@ def _plus_minus_one(value: Any) -> Any:
     return value
 
 
-Vec3 = Annotated[tuple[float, float, float], BeforeValidator(_three_numbers)]
-
-
 class Water(Frozen):
-    """The fluid the vehicle is in."""
+    """The fluid the vehicle is in (force models add keys of their own: surface, depth, …)."""
 
     density: Positive = Field(1000.0, description="fluid density [kg/m³]")
     gravity: Positive = Field(9.81, description="gravitational acceleration, along world −z [m/s²]")
-    surface: Number | None = Field(
-        None,
-        description="height z of the free surface in the world [m]; buoyancy scales with "
-        "each link's submerged fraction; null: deep water, always fully submerged",
-    )
-    current: Vec3 | list[tuple[Number, Number, Number, Number]] = Field(
-        (0.0, 0.0, 0.0),
-        description="uniform water velocity in the world (ENU) [m/s]: [vx, vy, vz], or a "
-        "time series of rows [t, vx, vy, vz] ([s], [m/s]; linear between rows, held before "
-        "the first and after the last, sampled once per control period); drag and "
-        "propellers see the vehicle's velocity relative to it",
-    )
-    depth: Positive | None = Field(
-        None,
-        description="depth of the water under the surface [m]: the sea floor is at height "
-        "surface − depth, and the vehicle rests on it where its collision shapes reach it "
-        "(a stiff bed with friction); null: no floor",
-    )
-
-    @model_validator(mode="after")
-    def _floor_under_a_surface(self) -> Water:
-        if self.depth is not None and self.surface is None:
-            raise ValueError(
-                "'depth' is measured from the surface: give 'surface' (its height z [m]) too"
-            )
-        return self
-
-    @field_validator("current")
-    @classmethod
-    def _times_increase(cls, current: Any) -> Any:
-        if isinstance(current, list):
-            if not current:
-                raise ValueError("a current time series needs at least one [t, vx, vy, vz] row")
-            times = [row[0] for row in current]
-            if any(b <= a for a, b in itertools.pairwise(times)):
-                raise ValueError("the times of a current time series must increase")
-        return current
 
 
 class LinkHydro(Frozen):
@@ -280,112 +232,6 @@ class Thruster(Frozen):
         return (axis[0] / norm, axis[1] / norm, axis[2] / norm)
 
 
-def _six_or_matrix(value: Any) -> Any:
-    """Six numbers (a diagonal) or a 6×6 matrix (six rows of six)."""
-
-    def numbers(row: Any) -> bool:
-        return isinstance(row, list | tuple) and all(
-            not isinstance(x, bool) and isinstance(x, int | float) for x in row
-        )
-
-    if isinstance(value, list | tuple) and len(value) == 6:
-        if numbers(value):
-            return [[float(value[i]) if i == j else 0.0 for j in range(6)] for i in range(6)]
-        if all(numbers(row) and len(row) == 6 for row in value):
-            return [[float(x) for x in row] for row in value]
-    raise ValueError("expected 6 numbers (the diagonal) or a 6×6 matrix (6 rows of 6 numbers)")
-
-
-Matrix6 = Annotated[tuple[tuple[Number, ...], ...], BeforeValidator(_six_or_matrix)]
-Six = tuple[NonNegative, NonNegative, NonNegative, NonNegative, NonNegative, NonNegative]
-
-AXIS_NAMES = ("x", "y", "z", "roll", "pitch", "yaw")
-
-
-def _symmetric(name: str, m: tuple[tuple[float, ...], ...]) -> None:
-    for i in range(6):
-        for j in range(i + 1, 6):
-            if abs(m[i][j] - m[j][i]) > 1e-9 * max(1.0, abs(m[i][j]), abs(m[j][i])):
-                raise ValueError(
-                    f"{name} must be symmetric: [{i}][{j}] = {m[i][j]:g} but "
-                    f"[{j}][{i}] = {m[j][i]:g}"
-                )
-
-
-def _lowest_eigenvalue(m: tuple[tuple[float, ...], ...]) -> float:
-    import numpy as np
-
-    a = np.array(m, dtype=float)
-    return float(np.linalg.eigvalsh(0.5 * (a + a.T)).min())
-
-
-class Fossen(Frozen):
-    """Fossen's rigid-body hydrodynamics (Fossen 2011, ch. 6): M_A ν̇_r + C_A(ν_r) ν_r + D(ν_r) ν_r.
-
-    ν_r = [u v w p q r] relative to the water, at ``point``. Matrices are the positive
-    ones of the equation (M_A = −diag(X_u̇, …) in SNAME notation; damping likewise),
-    in the frame named by ``frame``. Buoyancy and weight stay with the links (field).
-    """
-
-    frame: Literal["flu", "frd"] = Field(
-        "flu",
-        description="axes the matrices are written in: flu (x forward, y left, z up: "
-        "ours) or frd (x forward, y starboard, z down: Fossen's/SNAME's, converted on build)",
-    )
-    point: Vec3 = Field(
-        (0.0, 0.0, 0.0),
-        description="where the coefficients are taken (e.g. the centre of gravity), in the "
-        "root link frame [m]",
-    )
-    added_mass: Matrix6 = Field(
-        ((0.0,) * 6,) * 6,
-        description="added mass M_A: 6 numbers (diagonal) or 6×6 [kg, kg·m, kg·m²]; "
-        "symmetric, positive semi-definite",
-    )
-    linear_damping: Matrix6 = Field(
-        ((0.0,) * 6,) * 6,
-        description="linear damping D_l: 6 numbers (diagonal) or 6×6 [N·s/m, N·s, N·m·s/rad]; "
-        "wrench −D_l ν_r, must dissipate (symmetric part positive semi-definite)",
-    )
-    coriolis: bool = Field(
-        True,
-        description="include the added-mass Coriolis and centripetal term C_A(ν_r) ν_r (its "
-        "Munk moment turns a body broadside to the flow); false: neglected",
-    )
-    quadratic_damping: Six = Field(
-        (0.0,) * 6,
-        description="quadratic damping per axis, ≥ 0 [N·s²/m², N·m·s²/rad²]: wrench "
-        "component −d_i |ν_i| ν_i",
-    )
-
-    @field_validator("added_mass")
-    @classmethod
-    def _spd_mass(cls, m: Any) -> Any:
-        _symmetric("added_mass", m)
-        low = _lowest_eigenvalue(m)
-        if low < -1e-9:
-            raise ValueError(
-                f"added_mass must be positive semi-definite; it has eigenvalue {low:g}"
-            )
-        return m
-
-    @field_validator("linear_damping")
-    @classmethod
-    def _dissipative(cls, m: Any) -> Any:
-        for i in range(6):
-            if m[i][i] < 0:
-                raise ValueError(
-                    f"negative linear damping {m[i][i]:g} on {AXIS_NAMES[i]}: damping must "
-                    "take energy out (give the magnitude, not SNAME's negative X_u)"
-                )
-        low = _lowest_eigenvalue(m)
-        if low < -1e-9:
-            raise ValueError(
-                f"linear_damping would add energy: its symmetric part has eigenvalue {low:g} < 0"
-            )
-        return m
-
-
 class Simulation(Frozen):
     """Default time steps and accuracy of a run (the CLI may override them)."""
 
@@ -443,11 +289,6 @@ class VehicleSpec(Frozen):
     profiles: str = Field(
         "profiles", description="folder of command profiles, relative to this file"
     )
-    fossen: Fossen | None = Field(
-        None,
-        description="Fossen's added mass, Coriolis and damping on the root body (see `fossen`); "
-        "null: the paper's field drag only",
-    )
     joystick: JoystickSpec = Field(
         JoystickSpec(),
         description="how joystick axes and RC channels drive the demand axes (docs/joystick.md); "
@@ -462,6 +303,8 @@ class LoadedVehicle:
     spec: VehicleSpec
     path: Path
     lines: LineMap
+    # each registered force model's validated keys (``urblc.models``), by model name
+    sections: dict[str, Any] = field(default_factory=dict)
 
     @property
     def urdf_path(self) -> Path:
@@ -511,7 +354,16 @@ def load_vehicle(path: Path | str) -> LoadedVehicle:
         for name, entry in entries.items():
             if isinstance(entry, dict) and "preset" in entry:
                 entries[name] = apply_preset(entry, lines, ("thrusters", name))
-    spec = validate(VehicleSpec, data, lines)
+    sections = _take_sections(data)
+    extra = {where: sorted(keys) for where, (keys, _) in _section_keys().items()}
+    spec = validate(VehicleSpec, data, lines, more_keys=extra)
+    models = {}
+    for model in registered():
+        if model.section is not None:
+            where = model.section.where
+            models[model.name] = validate(
+                model.section.schema, sections.get(model.name, {}), lines, where
+            )
     sim = spec.simulation
     ratio = sim.output_period / sim.control_period
     if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
@@ -520,4 +372,36 @@ def load_vehicle(path: Path | str) -> LoadedVehicle:
             f"output_period {sim.output_period} s must be a multiple of control_period "
             f"{sim.control_period} s",
         )
-    return LoadedVehicle(spec, path, lines)
+    loaded = LoadedVehicle(spec, path, lines, models)
+    for model in registered():
+        if model.validate is not None:
+            model.validate(loaded)
+    return loaded
+
+
+def _section_keys() -> dict[KeyPath, tuple[set[str], list[str]]]:
+    """Per mapping of the overlay: the keys force models own there, and those models."""
+    out: dict[KeyPath, tuple[set[str], list[str]]] = {}
+    for model in registered():
+        if model.section is not None:
+            keys, names = out.setdefault(model.section.where, (set(), []))
+            keys.update(model.section.schema.model_fields)
+            names.append(model.name)
+    return out
+
+
+def _take_sections(data: dict) -> dict[str, dict]:
+    """Move each force model's keys out of ``data``, by model (the rest is the core spec)."""
+    out: dict[str, dict] = {}
+    for model in registered():
+        if model.section is None:
+            continue
+        holder: Any = data
+        for part in model.section.where:
+            holder = holder.get(part) if isinstance(holder, dict) else None
+        mine = out.setdefault(model.name, {})
+        if isinstance(holder, dict):
+            for key in model.section.schema.model_fields:
+                if key in holder:
+                    mine[key] = holder.pop(key)
+    return out

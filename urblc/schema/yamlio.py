@@ -191,8 +191,18 @@ def _describe(value: Any) -> str:
     return text if len(text) <= 40 else text[:37] + "..."
 
 
-def validate(model: type[BaseModel], data: Any, lines: LineMap, loc: KeyPath = ()) -> Any:
-    """Validate ``data`` with a pydantic model; the first error becomes a ``SpecError``."""
+def validate(
+    model: type[BaseModel],
+    data: Any,
+    lines: LineMap,
+    loc: KeyPath = (),
+    more_keys: dict[KeyPath, list[str]] | None = None,
+) -> Any:
+    """Validate ``data`` with a pydantic model; the first error becomes a ``SpecError``.
+
+    ``more_keys``: keys that other schemas own at a location (force models' keys in
+    ``water``, say), listed with the valid keys when an unknown one is met there.
+    """
     try:
         return model.model_validate(data)
     except ValidationError as err:
@@ -203,7 +213,9 @@ def validate(model: type[BaseModel], data: Any, lines: LineMap, loc: KeyPath = (
             parent = model
             for part in first["loc"][:-1]:
                 parent = _field_model(parent, part) or parent
-            valid = ", ".join(sorted(parent.model_fields)) if parent is not None else ""
+            names = set(parent.model_fields) if parent is not None else set()
+            names.update((more_keys or {}).get(tuple(eloc[:-1]), ()))
+            valid = ", ".join(sorted(names))
             msg = f"unknown key; valid keys here are: {valid}"
         elif kind == "missing":
             msg = "required key is missing"

@@ -321,10 +321,16 @@ def vehicle_data(vehicle: CompiledVehicle, urdf_dir: Path | str | None) -> dict[
             "links": links,
             "thrusters": thrusters,
             "bounds": {"min": _round(bounds[0]), "max": _round(bounds[1])},
-            "water": {"surface": vehicle.surface, "floor": vehicle.floor},
+            "water": {"surface": _level(vehicle, "surface"), "floor": _level(vehicle, "seabed")},
         },
         "notes": notes,
     }
+
+
+def _level(vehicle: CompiledVehicle, model: str) -> float | None:
+    """World height [m] of the surface or floor model's plane; None without that model."""
+    params = vehicle.params(model)
+    return None if params is None else float(params.level)
 
 
 # --------------------------------------------------------------------------------------------

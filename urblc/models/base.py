@@ -1,0 +1,131 @@
+"""What a force model is: one module, described to the rest of urblc by a ``ForceModel``.
+
+The module holds its schema keys, compile step, arrays, summary lines and runtime kernels.
+
+The rest of urblc (schema loading, ``compile_vehicle``, the artifact, the summary,
+``System`` and the ``Stepper``) iterates over the registry (``urblc.models``) and never
+names a model. See ``docs/architecture.md`` for a worked example.
+
+Runtime kernels are plain functions of (the model's ``Params``, the state) that write into
+an output array they are given: no Python objects, nothing looked up by name, so that a
+compiled (numba) or batched stepper can call the same shapes of data. The arguments:
+
+    q     (nq,)  Pinocchio configuration: position, quaternion (x y z w), rotor angles
+    nu    (6,)   body twist over ground [m/s, rad/s]
+    rel   (6,)   body twist relative to the water (ν − [R(q)ᵀ v_water; 0])
+    up    (3,)   world +z in the body frame
+    flow  (3,)   the water's velocity in the body frame [m/s]
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, NamedTuple
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from urblc.compile.hydro import LinkField
+    from urblc.compile.urdf import UrdfInfo
+    from urblc.schema.base import Frozen
+    from urblc.schema.vehicle import LoadedVehicle
+
+Params = Any  # a model's NamedTuple of numpy arrays (its compiled form)
+
+
+@dataclass(frozen=True)
+class CompileContext:
+    """What a model's compile step sees: the overlay, the resolved body and every section."""
+
+    loaded: LoadedVehicle  # the overlay (spec, file, lines for error messages)
+    model: Any  # pinocchio.Model with the rotors added
+    info: UrdfInfo  # the URDF as read (collision shapes, link inertials)
+    links: list[LinkField]  # each modelled link's mass, volume, centres, drag (root frame)
+    mass: float  # [kg] including rotors
+    cg: np.ndarray  # [m] centre of gravity, root frame
+    fluid_density: float  # [kg/m³]
+    gravity: float  # [m/s²]
+    sections: dict[str, Any]  # each model's validated schema section, by model name
+
+
+@dataclass(frozen=True)
+class ModelSummary:
+    """A model's part of ``urblc build``: JSON keys, text lines, water words, warnings."""
+
+    json: dict[str, Any] = field(default_factory=dict)
+    lines: list[tuple[str, str]] = field(default_factory=list)  # (label, text) rows
+    water: list[str] = field(default_factory=list)  # words of the one-line water description
+    warnings: list[str] = field(default_factory=list)
+
+
+class Section(NamedTuple):
+    """Where a model's keys sit in the overlay and the pydantic model that checks them."""
+
+    where: tuple[str, ...]  # the mapping holding its keys: () the top level, ("water",)
+    schema: type[Frozen]  # its keys there (fields of a frozen pydantic model)
+
+
+@dataclass(frozen=True)
+class ForceModel:
+    """One force model: everything the compiler, artifact, summary and runtime ask of it.
+
+    ``compile`` returns the model's ``Params`` or None when the overlay does not ask for it
+    (then nothing else is called, except ``summary`` with None, which may still describe
+    the absence, e.g. "no current").
+
+    The wrench a model adds at the root (body axes) is ``K e − D ν_r`` from its constant
+    ``buoyancy`` (6×3) and ``damping`` (6×6) matrices, which the stepper folds into one
+    linear operator and treats implicitly, plus what ``wrench`` writes. ``jacobian`` adds
+    ∂(that wrench)/∂ν to a 6×6 array where it is stiff and state-dependent (the
+    integrator's W). ``flow`` gives the water velocity the model adds in the world frame.
+    """
+
+    name: str
+    params: type  # the NamedTuple of arrays ``compile`` returns and the artifact stores
+    compile: Callable[[CompileContext], Params | None]
+    section: Section | None = None
+    # validate(loaded) -> None: checks across keys at load time (``SpecError`` by line)
+    validate: Callable[[LoadedVehicle], None] | None = None
+    summary: Callable[[Params | None, Any], ModelSummary] | None = None
+    check: Callable[[Params], None] | None = None  # artifact arrays' shapes (ValueError)
+    damping: Callable[[Params], np.ndarray] | None = None
+    buoyancy: Callable[[Params], np.ndarray] | None = None
+    # added_mass(p) -> 6×6 at the root, joined to the rigid mass matrix (solved implicitly)
+    added_mass: Callable[[Params], np.ndarray] | None = None
+    # wrench(p, q, nu, rel, up, flow, out) -> bool: fills out (6,), False where it is zero
+    wrench: Callable[..., bool] | None = None
+    # jacobian(p, q, nu, rel, up, out) -> bool: adds ∂wrench/∂ν to out (6×6), False if none
+    jacobian: Callable[..., bool] | None = None
+    # flow(p, t) -> (3,) or (len(t), 3): the water's velocity in the world frame [m/s]
+    flow: Callable[[Params, Any], np.ndarray] | None = None
+    # in_time(p) -> bool: whether ``flow`` changes with time
+    in_time: Callable[[Params], bool] | None = None
+
+
+@dataclass(frozen=True)
+class CompiledModel:
+    """A force model as compiled for one vehicle: its record and its arrays."""
+
+    model: ForceModel
+    params: Params
+
+    @property
+    def name(self) -> str:
+        """The model's registry name (also its key in the artifact)."""
+        return self.model.name
+
+
+def scalar(value: float | None) -> np.ndarray:
+    """A number as a 0-d float array (how ``Params`` hold scalars)."""
+    return np.array(np.nan if value is None else float(value))
+
+
+def expect_shapes(model: str, params: Any, shapes: dict[str, tuple[int, ...]]) -> None:
+    """ValueError naming the first of ``params``' arrays whose shape is not ``shapes``'."""
+    for key, shape in shapes.items():
+        array = getattr(params, key)
+        if array.shape != shape:
+            raise ValueError(
+                f"model.{model}.{key} is {array.dtype} {array.shape}, expected numbers {shape}"
+            )

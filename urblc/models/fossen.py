@@ -1,0 +1,302 @@
+"""Fossen's added mass, added-mass Coriolis and damping on the root body.
+
+Fossen, "Handbook of Marine Craft Hydrodynamics and Motion Control", 2011, ch. 6–7.
+
+With ν_r = ν − [v_c; 0] the body twist relative to a uniform water current (v_c in body
+axes; the current is irrotational, so only the linear part moves):
+
+    (M_RB + M_A) ν̇ = τ − C_RB(ν) ν − g(q) − C_A(ν_r) ν_r − D_l ν_r − D_q(ν_r) ν_r
+                      − M_A [ω × v_c; 0]
+
+(Fossen 2011, eq. 10.1 with ν̇_c = [−ω × v_c; 0] for a current fixed in the world). The
+rigid-body part M_RB, C_RB, g(q) and the buoyancy are Pinocchio's and the field's; this
+model gives the wrench of everything but M_A ν̇ (``wrench``), its linear damping D_l joins
+the constant matrix the integrator treats implicitly, and its added mass joins the mass
+matrix (``urblc.runtime.dynamics``). The added-mass Coriolis term, from Kirchhoff's
+equations with a = M_A ν_r = [a_1; a_2]:
+
+    C_A(ν_r) ν_r = [ω × a_1 ;  ω × a_2 + v_r × a_1]
+
+is skew (ν_rᵀ C_A ν_r = 0: it does no work).
+
+The overlay gives M_A, D_l (6×6) and the quadratic coefficients d_q (per axis) at a point
+p of the root link, in FLU or FRD axes. A twist at the root origin ν = [v; ω] is, at p,
+ν_p = H ν with H = [[I, −S(p)], [0, I]] (v_p = v + ω × p); kinetic energy and dissipation
+are invariant, so at the root M_A ← Hᵀ M_A H and D_l ← Hᵀ D_l H. The quadratic term is
+evaluated at p (it is not linear) and its wrench moved back with Hᵀ. FRD (x forward, y
+starboard, z down: Fossen's and SNAME's) and our FLU axes differ by T = diag(1, −1, −1, 1,
+−1, −1) (ν_frd = T ν_flu, T = Tᵀ = T⁻¹), so M_flu = T M_frd T.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal, NamedTuple
+
+import numpy as np
+from pydantic import BeforeValidator, Field, field_validator
+
+from urblc.compile.hydro import skew
+from urblc.models.base import CompileContext, ForceModel, ModelSummary, Section, expect_shapes
+from urblc.schema.base import Frozen, NonNegative, Number, Vec3
+
+FRD_TO_FLU = np.diag([1.0, -1.0, -1.0, 1.0, -1.0, -1.0])
+AXIS_NAMES = ("x", "y", "z", "roll", "pitch", "yaw")
+
+
+# --- schema ------------------------------------------------------------------------------
+def _six_or_matrix(value: Any) -> Any:
+    """Six numbers (a diagonal) or a 6×6 matrix (six rows of six)."""
+
+    def numbers(row: Any) -> bool:
+        return isinstance(row, list | tuple) and all(
+            not isinstance(x, bool) and isinstance(x, int | float) for x in row
+        )
+
+    if isinstance(value, list | tuple) and len(value) == 6:
+        if numbers(value):
+            return [[float(value[i]) if i == j else 0.0 for j in range(6)] for i in range(6)]
+        if all(numbers(row) and len(row) == 6 for row in value):
+            return [[float(x) for x in row] for row in value]
+    raise ValueError("expected 6 numbers (the diagonal) or a 6×6 matrix (6 rows of 6 numbers)")
+
+
+Matrix6 = Annotated[tuple[tuple[Number, ...], ...], BeforeValidator(_six_or_matrix)]
+Six = tuple[NonNegative, NonNegative, NonNegative, NonNegative, NonNegative, NonNegative]
+
+
+def _symmetric(name: str, m: tuple[tuple[float, ...], ...]) -> None:
+    for i in range(6):
+        for j in range(i + 1, 6):
+            if abs(m[i][j] - m[j][i]) > 1e-9 * max(1.0, abs(m[i][j]), abs(m[j][i])):
+                raise ValueError(
+                    f"{name} must be symmetric: [{i}][{j}] = {m[i][j]:g} but "
+                    f"[{j}][{i}] = {m[j][i]:g}"
+                )
+
+
+def _lowest_eigenvalue(m: tuple[tuple[float, ...], ...]) -> float:
+    a = np.array(m, dtype=float)
+    return float(np.linalg.eigvalsh(0.5 * (a + a.T)).min())
+
+
+class Fossen(Frozen):
+    """Fossen's rigid-body hydrodynamics (Fossen 2011, ch. 6): M_A ν̇_r + C_A(ν_r) ν_r + D(ν_r) ν_r.
+
+    ν_r = [u v w p q r] relative to the water, at ``point``. Matrices are the positive
+    ones of the equation (M_A = −diag(X_u̇, …) in SNAME notation; damping likewise),
+    in the frame named by ``frame``. Buoyancy and weight stay with the links (field).
+    """
+
+    frame: Literal["flu", "frd"] = Field(
+        "flu",
+        description="axes the matrices are written in: flu (x forward, y left, z up: "
+        "ours) or frd (x forward, y starboard, z down: Fossen's/SNAME's, converted on build)",
+    )
+    point: Vec3 = Field(
+        (0.0, 0.0, 0.0),
+        description="where the coefficients are taken (e.g. the centre of gravity), in the "
+        "root link frame [m]",
+    )
+    added_mass: Matrix6 = Field(
+        ((0.0,) * 6,) * 6,
+        description="added mass M_A: 6 numbers (diagonal) or 6×6 [kg, kg·m, kg·m²]; "
+        "symmetric, positive semi-definite",
+    )
+    linear_damping: Matrix6 = Field(
+        ((0.0,) * 6,) * 6,
+        description="linear damping D_l: 6 numbers (diagonal) or 6×6 [N·s/m, N·s, N·m·s/rad]; "
+        "wrench −D_l ν_r, must dissipate (symmetric part positive semi-definite)",
+    )
+    coriolis: bool = Field(
+        True,
+        description="include the added-mass Coriolis and centripetal term C_A(ν_r) ν_r (its "
+        "Munk moment turns a body broadside to the flow); false: neglected",
+    )
+    quadratic_damping: Six = Field(
+        (0.0,) * 6,
+        description="quadratic damping per axis, ≥ 0 [N·s²/m², N·m·s²/rad²]: wrench "
+        "component −d_i |ν_i| ν_i",
+    )
+
+    @field_validator("added_mass")
+    @classmethod
+    def _spd_mass(cls, m: Any) -> Any:
+        _symmetric("added_mass", m)
+        low = _lowest_eigenvalue(m)
+        if low < -1e-9:
+            raise ValueError(
+                f"added_mass must be positive semi-definite; it has eigenvalue {low:g}"
+            )
+        return m
+
+    @field_validator("linear_damping")
+    @classmethod
+    def _dissipative(cls, m: Any) -> Any:
+        for i in range(6):
+            if m[i][i] < 0:
+                raise ValueError(
+                    f"negative linear damping {m[i][i]:g} on {AXIS_NAMES[i]}: damping must "
+                    "take energy out (give the magnitude, not SNAME's negative X_u)"
+                )
+        low = _lowest_eigenvalue(m)
+        if low < -1e-9:
+            raise ValueError(
+                f"linear_damping would add energy: its symmetric part has eigenvalue {low:g} < 0"
+            )
+        return m
+
+
+class FossenSection(Frozen):
+    """Fossen's terms (a top-level key)."""
+
+    fossen: Fossen | None = Field(
+        None,
+        description="Fossen's added mass, Coriolis and damping on the root body (see `fossen`); "
+        "null: the paper's field drag only",
+    )
+
+
+# --- compile -----------------------------------------------------------------------------
+class Params(NamedTuple):
+    """Fossen's terms at the root origin in body (FLU) axes."""
+
+    added_mass: np.ndarray  # 6×6 M_A at the root origin [kg, kg·m, kg·m²]
+    linear_damping: np.ndarray  # 6×6 D_l at the root origin: wrench −D_l ν_r
+    quadratic_damping: np.ndarray  # (6,) d_q at ``point``: wrench at p −d_q |ν_p| ν_p
+    point: np.ndarray  # (3,) [m] where d_q applies, root frame
+    twist_at_point: np.ndarray  # 6×6 H = twist_transform(point)
+    switches: np.ndarray  # (3,) 1/0: [C_A(ν_r) ν_r on, quadratic damping, added mass]
+
+
+def twist_transform(point: np.ndarray) -> np.ndarray:
+    """H (6×6) such that the twist at ``point`` is H ν for the twist ν at the origin."""
+    H = np.eye(6)
+    H[:3, 3:] = -skew(np.asarray(point, dtype=float))
+    return H
+
+
+def terms(
+    added_mass: np.ndarray,
+    linear_damping: np.ndarray,
+    quadratic_damping: np.ndarray,
+    point: np.ndarray,
+    coriolis: bool = True,
+) -> Params:
+    """Params from terms already at the root origin in FLU axes."""
+    added_mass = np.asarray(added_mass, dtype=float)
+    quadratic_damping = np.asarray(quadratic_damping, dtype=float)
+    has_added = bool(np.any(added_mass != 0))
+    return Params(
+        added_mass=added_mass,
+        linear_damping=np.asarray(linear_damping, dtype=float),
+        quadratic_damping=quadratic_damping,
+        point=np.asarray(point, dtype=float),
+        twist_at_point=twist_transform(point),
+        switches=np.array(
+            [coriolis and has_added, bool(np.any(quadratic_damping > 0)), has_added], dtype=float
+        ),
+    )
+
+
+def fossen_terms(spec: Fossen) -> Params:
+    """Resolve the overlay's ``fossen`` section onto the root."""
+    T = FRD_TO_FLU if spec.frame == "frd" else np.eye(6)
+    H = twist_transform(np.array(spec.point))
+    added = H.T @ (T @ np.array(spec.added_mass, dtype=float) @ T) @ H
+    linear = H.T @ (T @ np.array(spec.linear_damping, dtype=float) @ T) @ H
+    return terms(
+        0.5 * (added + added.T),
+        linear,
+        np.array(spec.quadratic_damping, dtype=float),
+        np.array(spec.point, dtype=float),
+        spec.coriolis,
+    )
+
+
+def compile_fossen(ctx: CompileContext) -> Params | None:
+    """The ``fossen`` section at the root; None without one."""
+    spec = ctx.sections["fossen"].fossen
+    return None if spec is None else fossen_terms(spec)
+
+
+# --- runtime -----------------------------------------------------------------------------
+def coriolis(added_mass: np.ndarray, nu: np.ndarray) -> np.ndarray:
+    """C_A(ν) ν [N; N·m] for the added mass matrix at the root and a twist ν there."""
+    a = added_mass @ nu
+    v, w = nu[:3], nu[3:]
+    return np.concatenate((np.cross(w, a[:3]), np.cross(w, a[3:]) + np.cross(v, a[:3])))
+
+
+def quadratic_wrench(p: Params, nu_r: np.ndarray) -> np.ndarray:
+    """−Hᵀ D_q |H ν_r| H ν_r: quadratic damping at its point, moved to the root."""
+    H = p.twist_at_point
+    at_point = H @ nu_r
+    return -(H.T @ (p.quadratic_damping * np.abs(at_point) * at_point))
+
+
+def wrench(p: Params, q, nu, rel, up, flow, out: np.ndarray) -> bool:
+    """Wrench at the root [N; N·m] of all but −M_A ν̇ and −D_l ν_r (``rel`` = ν_r)."""
+    use_coriolis, use_quadratic, use_added = p.switches
+    out[:] = 0.0
+    if use_coriolis:
+        out -= coriolis(p.added_mass, rel)
+    if use_added and flow.any():
+        out -= p.added_mass[:, :3] @ np.cross(rel[3:], flow)
+    if use_quadratic:
+        out += quadratic_wrench(p, rel)
+    return True
+
+
+def jacobian(p: Params, q, nu, rel, up, out: np.ndarray) -> bool:
+    """Adds ∂/∂ν of the quadratic damping, −Hᵀ diag(2 d_q |H ν_r|) H, to ``out``."""
+    if not p.switches[1]:
+        return False
+    H = p.twist_at_point
+    at_point = H @ rel
+    out += -(H.T * (2.0 * p.quadratic_damping * np.abs(at_point))) @ H
+    return True
+
+
+def check(p: Params) -> None:
+    """Shapes as ``terms`` writes them."""
+    shapes = {
+        "added_mass": (6, 6),
+        "linear_damping": (6, 6),
+        "quadratic_damping": (6,),
+        "point": (3,),
+        "twist_at_point": (6, 6),
+        "switches": (3,),
+    }
+    expect_shapes("fossen", p, shapes)
+
+
+def summary(p: Params | None, vehicle: Any) -> ModelSummary:
+    """Added mass and quadratic damping (the linear part is in the summed damping)."""
+    if p is None:
+        return ModelSummary(json={"added_mass": None, "quadratic_damping": None})
+    added = ", ".join(f"{d:.3g}" for d in np.diag(p.added_mass))
+    quad = ", ".join(f"{d:.3g}" for d in p.quadratic_damping)
+    return ModelSummary(
+        json={
+            "added_mass": p.added_mass.tolist(),
+            "quadratic_damping": p.quadratic_damping.tolist(),
+        },
+        lines=[
+            ("added mass (Fossen)", f"diag ({added}) kg, kg·m² at the root"),
+            ("quadratic damping", f"({quad}) N·s²/m², N·m·s²/rad² (Fossen)"),
+        ],
+    )
+
+
+MODEL = ForceModel(
+    name="fossen",
+    params=Params,
+    compile=compile_fossen,
+    section=Section((), FossenSection),
+    summary=summary,
+    check=check,
+    damping=lambda p: p.linear_damping,
+    added_mass=lambda p: p.added_mass,
+    wrench=wrench,
+    jacobian=jacobian,
+)
