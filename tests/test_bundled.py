@@ -9,8 +9,8 @@ from urblc.bundled import bundled_vehicles, vehicle_path
 from urblc.compile.summary import warnings
 from urblc.compile.vehicle import compile_path
 from urblc.resolve import find_profile, profile_names
+from urblc.rotations import quat_to_rpy
 from urblc.runtime.commands import ProfileSource
-from urblc.runtime.recorder import quat_to_rpy
 from urblc.runtime.simulate import Timing, simulate
 
 VEHICLES = bundled_vehicles()

@@ -627,7 +627,7 @@ def disk_full_atomic_write(real):
 
 @pytest.fixture
 def disk_full(monkeypatch: pytest.MonkeyPatch) -> None:
-    import urblc.runtime.recorder as recorder
+    import urblc.record.csv as recorder
 
     monkeypatch.setattr(recorder, "atomic_write", disk_full_atomic_write(recorder.atomic_write))
 

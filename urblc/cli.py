@@ -164,7 +164,7 @@ def _check_duration(duration: float | None) -> None:
 
 def _fly(compiled, source, length, timing, target, label, realtime=None, plot=False, view=False):
     """Simulate, write the CSV (and plot/view), report one line."""
-    from urblc.runtime.recorder import write_csv
+    from urblc.record.csv import write_csv
     from urblc.runtime.simulate import simulate
 
     if not target.parent.exists():
@@ -181,7 +181,7 @@ def _fly(compiled, source, length, timing, target, label, realtime=None, plot=Fa
     )
     click.echo(f"wrote {target} ({len(traj.time)} rows)")
     if plot:
-        from urblc.runtime.plot import plot_csv
+        from urblc.record.plot import plot_csv
 
         click.echo(f"wrote {plot_csv(target, target.with_suffix('.png'))}")
     if view:
@@ -454,7 +454,7 @@ def view(csv_file: Path | None, vehicle: Path | None, output: Path | None) -> No
 )
 def plot(csv_file: Path, output: Path | None) -> None:
     """Plot a run's CSV: position, attitude, body velocities, thruster commands and thrusts."""
-    from urblc.runtime.plot import plot_csv
+    from urblc.record.plot import plot_csv
 
     target = plot_csv(csv_file, output if output is not None else csv_file.with_suffix(".png"))
     click.echo(f"wrote {target}")

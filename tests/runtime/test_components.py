@@ -126,7 +126,7 @@ def test_propeller_on_a_neutral_rod_pushes_stably_along_each_axis(tmp_path, axis
     assert last[:3] @ a == pytest.approx(v_t, rel=1e-6)
     assert np.linalg.norm(last[:3] - (last[:3] @ a) * a) < 1e-9
     # the rod keeps its heading: its axis in the world stays a
-    from urblc.runtime.recorder import quat_to_rpy
+    from urblc.rotations import quat_to_rpy
 
     rpy = quat_to_rpy(traj.q[:, 3:7])
     tilt = [np.linalg.norm(_rot(r) @ a - a) for r in rpy]

@@ -23,9 +23,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from urblc.record.csv import write_csv
 from urblc.resolve import find_profile
 from urblc.runtime.commands import ConstantSource, ProfileSource
-from urblc.runtime.recorder import write_csv
 from urblc.runtime.simulate import simulate
 from urblc.view.html import design_view, playback_view, write_html
 

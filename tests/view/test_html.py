@@ -12,9 +12,9 @@ from lxml import etree
 
 from urblc.compile.artifact import load, save
 from urblc.errors import UrblcError
+from urblc.record.csv import write_csv
 from urblc.resolve import find_profile
 from urblc.runtime.commands import ProfileSource
-from urblc.runtime.recorder import write_csv
 from urblc.runtime.simulate import simulate
 from urblc.view.html import design_view, page_data, playback_view, write_html
 from urblc.view.scene import link_placements, matrix_quaternion, rpy_matrix

@@ -33,7 +33,7 @@ import numpy as np
 from urblc.errors import ProtocolError, UrblcError
 from urblc.link.protocol import MODELICA_MAX, modelica_feedback, parse_modelica_reply
 from urblc.link.sources import HOLD, LiveSource, log
-from urblc.runtime.recorder import quat_to_rpy
+from urblc.rotations import quat_to_rpy
 
 CONNECT_TIMEOUT = 0.5  # [s] a connect to the node that takes longer fails the exchange
 READ_TIMEOUT = 0.5  # [s] the node's whole reply must arrive this soon after the feedback

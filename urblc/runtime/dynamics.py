@@ -15,21 +15,8 @@ import numpy as np
 
 from urblc.compile.vehicle import CompiledVehicle
 from urblc.models import linear_terms, time_varying, water_velocity
+from urblc.rotations import world_to_body
 from urblc.runtime.propeller import PropellerModel
-
-
-def world_to_body(quat: np.ndarray, vec: np.ndarray) -> np.ndarray:
-    """R(quat)ᵀ vec for unit quaternions (x, y, z, w), one or rows of them."""
-    x, y, z, w = np.moveaxis(np.asarray(quat, dtype=float), -1, 0)
-    a, b, c = vec
-    return np.stack(
-        [
-            (1 - 2 * (y * y + z * z)) * a + 2 * (x * y + w * z) * b + 2 * (x * z - w * y) * c,
-            2 * (x * y - w * z) * a + (1 - 2 * (x * x + z * z)) * b + 2 * (y * z + w * x) * c,
-            2 * (x * z + w * y) * a + 2 * (y * z - w * x) * b + (1 - 2 * (x * x + y * y)) * c,
-        ],
-        axis=-1,
-    )
 
 
 class System:

@@ -394,7 +394,7 @@ def trajectory_data(vehicle: CompiledVehicle, source: Any) -> dict[str, Any]:
         arrays = dict(source)
         label = str(arrays.pop("source", "trajectory"))
     elif hasattr(source, "q") and hasattr(source, "time"):  # a runtime Trajectory
-        from urblc.runtime.recorder import columns
+        from urblc.record.csv import columns
 
         head, table = columns(vehicle, source)
         arrays = _from_columns(vehicle, head, table, "trajectory")

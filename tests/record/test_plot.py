@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from urblc.errors import UrblcError
+from urblc.record.csv import write_csv
+from urblc.record.plot import PANELS, figure, plot_csv, read_csv
 from urblc.runtime.commands import ConstantSource
-from urblc.runtime.plot import PANELS, figure, plot_csv, read_csv
-from urblc.runtime.recorder import write_csv
 from urblc.runtime.simulate import simulate
 
 

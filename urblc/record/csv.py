@@ -10,18 +10,9 @@ import numpy as np
 from urblc.atomic import atomic_write
 from urblc.compile.vehicle import CompiledVehicle
 from urblc.models import water_velocity
-from urblc.runtime.dynamics import world_to_body
+from urblc.rotations import quat_to_rpy, world_to_body
 from urblc.runtime.propeller import PropellerModel
 from urblc.runtime.simulate import Trajectory
-
-
-def quat_to_rpy(quat: np.ndarray) -> np.ndarray:
-    """Rows of (x, y, z, w) -> roll, pitch, yaw [rad] with R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    x, y, z, w = quat.T
-    roll = np.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-    pitch = np.arcsin(np.clip(2.0 * (w * y - z * x), -1.0, 1.0))
-    yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-    return np.column_stack((roll, pitch, yaw))
 
 
 def columns(vehicle: CompiledVehicle, traj: Trajectory) -> tuple[list[str], np.ndarray]:

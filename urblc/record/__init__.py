@@ -1,0 +1,1 @@
+"""Outputs of a run: the CSV writer and the plots (later sinks go here too)."""
