@@ -110,6 +110,6 @@ def test_metacentric_oscillation_period_and_energy(tmp_path, axis):
     measured = 2 * np.mean(np.diff(crossings))
     assert measured == pytest.approx(period, rel=1e-4)
     e0 = stiffness * (1 - math.cos(theta0))
-    # ROS2 is not symplectic: its energy error per period is O((ωh)²) ~ 1e-4 here
+    # the Rosenbrock-W method is not symplectic: its energy error per period is O((ωh)²) ~ 1e-4 here
     assert np.abs(np.array(energies) / e0 - 1).max() < 1e-3
     assert np.abs(q[:3]).max() < 1e-9  # no net force: the CG stays put

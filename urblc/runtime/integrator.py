@@ -1,4 +1,4 @@
-"""ROS2: a two-stage, second-order, L-stable Rosenbrock-W method on the Lie group of q.
+"""A two-stage, second-order, L-stable Rosenbrock-W method on the Lie group of q.
 
 Verwer, Spee, Blom, Hundsdorfer, "A second-order Rosenbrock method applied to
 photochemical dispersion problems", SIAM J. Sci. Comput. 20 (1999):
@@ -42,7 +42,7 @@ GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
 
 
 class Stepper:
-    """ROS2 steps of size h for one system, with its fused operators and work arrays.
+    """Rosenbrock-W steps of size h for one system, with its fused operators and work arrays.
 
     The derivative is evaluated as one matrix product for everything linear in
     z = [ν, ω, i, V, e] (field drag and buoyancy, motor equations, the axial speeds and

@@ -1,4 +1,4 @@
-"""The run loop: command source -> fixed-step ROS2 integration -> sampled trajectory."""
+"""The run loop: command source -> Rosenbrock-W integration -> sampled trajectory."""
 
 from __future__ import annotations
 
