@@ -29,7 +29,6 @@ if TYPE_CHECKING:
     from urblc.compile.hydro import LinkField
     from urblc.compile.urdf import UrdfInfo
     from urblc.schema.base import Frozen
-    from urblc.schema.vehicle import LoadedVehicle
 
 Params = Any  # a model's NamedTuple of numpy arrays (its compiled form)
 
@@ -38,7 +37,9 @@ Params = Any  # a model's NamedTuple of numpy arrays (its compiled form)
 class CompileContext:
     """What a model's compile step sees: the overlay, the resolved body and every section."""
 
-    loaded: LoadedVehicle  # the overlay (spec, file, lines for error messages)
+    # the overlay: ``urblc.schema.vehicle.LoadedVehicle`` (spec, file, lines for errors);
+    # not imported here, since the schema loads the models' sections through the registry
+    loaded: Any
     model: Any  # pinocchio.Model with the rotors added
     info: UrdfInfo  # the URDF as read (collision shapes, link inertials)
     links: list[LinkField]  # each modelled link's mass, volume, centres, drag (root frame)
@@ -86,7 +87,7 @@ class ForceModel:
     compile: Callable[[CompileContext], Params | None]
     section: Section | None = None
     # validate(loaded) -> None: checks across keys at load time (``SpecError`` by line)
-    validate: Callable[[LoadedVehicle], None] | None = None
+    validate: Callable[[Any], None] | None = None
     summary: Callable[[Params | None, Any], ModelSummary] | None = None
     check: Callable[[Params], None] | None = None  # artifact arrays' shapes (ValueError)
     damping: Callable[[Params], np.ndarray] | None = None

@@ -1,0 +1,60 @@
+"""A constant push in body axes: the worked example of docs/architecture.md."""
+
+from __future__ import annotations
+
+from typing import Any, NamedTuple
+
+import numpy as np
+from pydantic import Field
+
+from urblc.models.base import CompileContext, ForceModel, ModelSummary, Section
+from urblc.schema.base import Frozen, Vec3
+
+
+class Push(Frozen):
+    """A constant wrench on the vehicle, in body axes, at the root origin."""
+
+    force: Vec3 = Field((0.0, 0.0, 0.0), description="force, body axes [N]")
+    torque: Vec3 = Field((0.0, 0.0, 0.0), description="torque, body axes [N·m]")
+
+
+class PushSection(Frozen):
+    """The push (a top-level key of the overlay)."""
+
+    push: Push | None = Field(None, description="a constant body-frame wrench; null: none")
+
+
+class Params(NamedTuple):
+    """What the build artifact stores, as model.push.wrench."""
+
+    wrench: np.ndarray  # (6,) [N, N·m] at the root origin, body axes
+
+
+def compile_push(ctx: CompileContext) -> Params | None:
+    """The overlay's push as one array; None when there is none."""
+    push = ctx.sections["push"].push
+    return None if push is None else Params(np.array([*push.force, *push.torque]))
+
+
+def wrench(p: Params, q, nu, rel, up, flow, out: np.ndarray) -> bool:
+    """The same wrench whatever the state."""
+    out[:] = p.wrench
+    return True
+
+
+def summary(p: Params | None, vehicle: Any) -> ModelSummary:
+    """One line of `urblc build`, one JSON key."""
+    if p is None:
+        return ModelSummary()
+    text = f"force {p.wrench[:3].tolist()} N, torque {p.wrench[3:].tolist()} N·m"
+    return ModelSummary(json={"push": p.wrench.tolist()}, lines=[("push", text)])
+
+
+MODEL = ForceModel(
+    name="push",
+    params=Params,
+    compile=compile_push,
+    section=Section((), PushSection),
+    summary=summary,
+    wrench=wrench,
+)
