@@ -47,7 +47,7 @@ def body(tmp, mass, inertia, fossen, volume=None, cob=(0.0, 0.0, 0.0), water=Non
 
 
 def fly(vehicle, twist, duration, h=0.005):
-    """Fixed Rosenbrock-W steps from the initial pose with an initial body twist; (times, qs, ys)."""
+    """Fixed steps from the initial pose with an initial body twist; (times, qs, ys)."""
     system = System(vehicle)
     q, y = system.initial_state(np.zeros(3), np.zeros(3))
     y[:6] = twist
