@@ -40,7 +40,8 @@ INDUCTANCE = 1.0e-4  # [H] a T200 winding is tens of µH
 # (~12 g, J ≈ 0.3 m R² ≈ 5e-6) and the magnet bell (~40 g at ~15 mm, J ≈ m r² ≈ 9e-6).
 # URBL's 1e-6 is a placeholder ~15 times smaller; with the fitted ω|ω| torque it makes the
 # rotor a 0.3 ms mode that fixed steps above ~5 ms cannot follow (the Rosenbrock-W
-# method's first stage overshoots a stiff mode by 1/γ ≈ 3.4 and the quadratic torque amplifies the overshoot).
+# method's first stage overshoots a stiff mode by 1/γ ≈ 3.4 and the quadratic torque
+# amplifies the overshoot).
 INERTIA = 1.5e-5
 LAG = 0.1  # [s] URBL's command lag
 
