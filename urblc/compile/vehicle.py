@@ -20,7 +20,8 @@ from urblc.compile.thrusters import Allocation, ThrusterParams, ThrusterTable, a
 from urblc.models.base import CompileContext, CompiledModel
 
 if TYPE_CHECKING:  # the schema (pydantic models) is not needed to run an artifact
-    from urblc.schema.vehicle import LoadedVehicle, Thruster
+    from urblc.schema.thruster import Thruster
+    from urblc.schema.vehicle import LoadedVehicle
 
 
 @dataclass(frozen=True)

@@ -30,6 +30,52 @@ def _configuration(system: System, Y: np.ndarray) -> np.ndarray:
     return q
 
 
+def _derivative(system: System, u: np.ndarray) -> Callable[[float, np.ndarray], np.ndarray]:
+    """dY/dt of Y = [position, quaternion, rotor angles, y] for commands u held."""
+    n = system.n
+
+    def rhs(t: float, Y: np.ndarray) -> np.ndarray:
+        q = _configuration(system, Y)
+        y = Y[7 + n :]
+        dy = system.rhs(q, y, u, t)
+        quat = q[3:7]
+        omega = y[3:6]
+        x, yq, z, w = quat
+        dquat = 0.5 * np.array(
+            [
+                w * omega[0] + yq * omega[2] - z * omega[1],
+                w * omega[1] + z * omega[0] - x * omega[2],
+                w * omega[2] + x * omega[1] - yq * omega[0],
+                -(x * omega[0] + yq * omega[1] + z * omega[2]),
+            ]
+        )
+        return np.concatenate((_quat_rotate(quat, y[:3]), dquat, y[6 : 6 + n], dy))
+
+    return rhs
+
+
+def _jacobian(
+    rhs: Callable[[float, np.ndarray], np.ndarray],
+) -> Callable[[float, np.ndarray], np.ndarray]:
+    """Forward differences with fixed steps √ε·max(1, |Y_i|).
+
+    SciPy's own (``num_jac``) grows the step of a column that shows no change — the
+    position, where nothing depends on it — until it reaches, say, a sea floor
+    thousands of metres away, and its Jacobian overflows.
+    """
+
+    def jac(t: float, Y: np.ndarray) -> np.ndarray:
+        f0 = rhs(t, Y)
+        out = np.empty((len(Y), len(Y)))
+        for i, h in enumerate(1.5e-8 * np.maximum(1.0, np.abs(Y))):
+            Yh = Y.copy()
+            Yh[i] += h
+            out[:, i] = (rhs(t, Yh) - f0) / h
+        return out
+
+    return jac
+
+
 def reference_run(
     system: System,
     q0: np.ndarray,
@@ -49,48 +95,6 @@ def reference_run(
     from scipy.integrate import solve_ivp
 
     n = system.n
-
-    def f(u: np.ndarray) -> Callable[[float, np.ndarray], np.ndarray]:
-        def rhs(t: float, Y: np.ndarray) -> np.ndarray:
-            q = _configuration(system, Y)
-            y = Y[7 + n :]
-            dy = system.rhs(q, y, u, t)
-            quat = q[3:7]
-            omega = y[3:6]
-            x, yq, z, w = quat
-            dquat = 0.5 * np.array(
-                [
-                    w * omega[0] + yq * omega[2] - z * omega[1],
-                    w * omega[1] + z * omega[0] - x * omega[2],
-                    w * omega[2] + x * omega[1] - yq * omega[0],
-                    -(x * omega[0] + yq * omega[1] + z * omega[2]),
-                ]
-            )
-            return np.concatenate((_quat_rotate(quat, y[:3]), dquat, y[6 : 6 + n], dy))
-
-        return rhs
-
-    def jacobian(
-        rhs: Callable[[float, np.ndarray], np.ndarray],
-    ) -> Callable[[float, np.ndarray], np.ndarray]:
-        """Forward differences with fixed steps √ε·max(1, |Y_i|).
-
-        SciPy's own (``num_jac``) grows the step of a column that shows no change — the
-        position, where nothing depends on it — until it reaches, say, a sea floor
-        thousands of metres away, and its Jacobian overflows.
-        """
-
-        def jac(t: float, Y: np.ndarray) -> np.ndarray:
-            f0 = rhs(t, Y)
-            out = np.empty((len(Y), len(Y)))
-            for i, h in enumerate(1.5e-8 * np.maximum(1.0, np.abs(Y))):
-                Yh = Y.copy()
-                Yh[i] += h
-                out[:, i] = (rhs(t, Yh) - f0) / h
-            return out
-
-        return jac
-
     Y = np.concatenate((q0[:7], q0[7:], y0))
     steps = round(duration / control_period)
     qs, ys = [q0.copy()], [y0.copy()]
@@ -103,13 +107,13 @@ def reference_run(
         # at most ~1 s per call: SciPy's finite-difference Jacobian degrades on long spans
         end = max(min(end, k + max(1, round(1.0 / control_period))), k + 1)
         t0, t1 = k * control_period, end * control_period
-        rhs = f(command(t0))
+        rhs = _derivative(system, command(t0))
         sol = solve_ivp(
             rhs,
             (t0, t1),
             Y,
             method="Radau",
-            jac=jacobian(rhs),
+            jac=_jacobian(rhs),
             rtol=rtol,
             atol=atol,
             t_eval=np.arange(k + 1, end + 1) * control_period,

@@ -15,18 +15,8 @@ from pydantic_core import PydanticUndefined
 from urblc.models import registered
 from urblc.models.fossen import Fossen
 from urblc.schema.profile import Demand, ProfileSpec, Segment
-from urblc.schema.vehicle import (
-    InitialPose,
-    LinkHydro,
-    Motor,
-    Propeller,
-    Rotor,
-    Simulation,
-    Supply,
-    Thruster,
-    VehicleSpec,
-    Water,
-)
+from urblc.schema.thruster import Motor, Propeller, Rotor, Supply, Thruster
+from urblc.schema.vehicle import InitialPose, LinkHydro, Simulation, VehicleSpec, Water
 
 
 def _model_sections() -> list[tuple[str, type[BaseModel]]]:
