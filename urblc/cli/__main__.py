@@ -1,0 +1,5 @@
+"""``python -m urblc.cli``: the same as the ``urblc`` command."""
+
+from urblc.cli import main
+
+main()
