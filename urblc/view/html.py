@@ -34,7 +34,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from urblc.atomic import atomic_write
-from urblc.view.scene import trajectory_data, vehicle_data
+from urblc.view.scene import vehicle_data
+from urblc.view.trajectory import trajectory_data
 
 if TYPE_CHECKING:
     from urblc.compile.vehicle import CompiledVehicle
