@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from urblc.atomic import atomic_write
-from urblc.compile.thruster_fit import (
+from urblc.models.propeller.fit import (
     EFFICIENCY,
     INDUCTANCE,
     INERTIA,
@@ -49,13 +49,13 @@ def t200_block(result) -> str:
     f20 = predict(at_voltage(result.params, 20.0), np.array([1.0]))["thrust"][0] / KGF
     return (
         "t200:\n"
-        "  # Blue Robotics T200, fitted by tools/fit_t200.py (urblc.compile.thruster_fit) to\n"
+        "  # Blue Robotics T200, fitted by tools/fit_t200.py (urblc.models.propeller.fit) to\n"
         "  # Blue Robotics' public 16 V bollard data (urblc/data/t200_16V.csv): rms residuals\n"
         f"  # {rms['speed']:.2f} % rpm, {rms['current']:.2f} % current, {rms['thrust']:.2f} % "
         "thrust (of full scale);\n"
         f"  # predicts {f12:.2f} kgf at 12 V and {f20:.2f} kgf at 20 V (Blue Robotics: 3.7, 6.7).\n"
         "  # Fixed, not fitted: k_r (the t200-scaled set), η (URBL), L, ESC gain 1, and J\n"
-        "  # (estimated: 76 mm propeller + magnet bell, see urblc/compile/thruster_fit.py).\n"
+        "  # (estimated: 76 mm propeller + magnet bell, see urblc/models/propeller/fit.py).\n"
         "  model: propeller\n"
         f"  motor: {{resistance: {_num(x['resistance'])}, inductance: {_num(INDUCTANCE)}, "
         f"constant: {_num(x['constant'])}}}\n"

@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 
 from urblc.compile.artifact import VERSION, load, save
-from urblc.compile.thrusters import ThrusterParams
 from urblc.compile.vehicle import CompiledVehicle
 from urblc.errors import ArtifactError
+from urblc.models.propeller.params import ThrusterParams
 
 TIGHT = {"rtol": 0, "atol": 1e-15}
 

@@ -9,10 +9,10 @@ import pytest
 import steady
 from builders import replace_params
 
-from urblc.compile.thruster_fit import KGF, NAMES, at_voltage, fit, load_data, predict
-from urblc.compile.thrusters import bollard_curve, steady_bollard
 from urblc.compile.vehicle import compile_path
 from urblc.errors import SpecError
+from urblc.models.propeller.fit import KGF, NAMES, at_voltage, fit, load_data, predict
+from urblc.models.propeller.params import bollard_curve, steady_bollard
 from urblc.runtime.dynamics import System
 from urblc.runtime.integrator import Stepper
 
@@ -125,9 +125,10 @@ def test_table_thruster_steady_thrust_is_the_table(tmp_path):
     u = alloc.thrust_to_command(np.array([0.5 * alloc.thrust_max[0]]))
     f = steady_bollard(vehicle.thrusters, u)["thrust"][0]
     assert f == pytest.approx(0.5 * alloc.thrust_max[0], rel=1e-3)
-    from urblc.compile.summary import thruster_models
+    from urblc.models.propeller.summary import describe
 
-    assert thruster_models(vehicle) == ["t1: table of 201 points, 16 V supply, lag 0.1 s"]
+    lines = describe(vehicle.thruster_names, vehicle.thrusters)
+    assert lines == ["t1: table of 201 points, 16 V supply, lag 0.1 s"]
 
 
 def test_a_table_thruster_flies_in_the_stepper_with_no_rotor(tmp_path):

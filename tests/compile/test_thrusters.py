@@ -9,7 +9,8 @@ import pytest
 import steady
 
 from urblc.compile.summary import warnings
-from urblc.compile.thrusters import WEAK, steady_bollard
+from urblc.compile.thrusters import WEAK
+from urblc.models.propeller.params import steady_bollard
 
 S2 = math.sqrt(0.5)
 # Facts page positions (Gazebo models) and the paper's Figure 12 axes, FLU
@@ -56,9 +57,11 @@ def test_allocation_matrix_columns_are_thrust_lines_plus_reaction_torques(bluero
 
 def test_allocation_matches_the_steady_wrench_of_the_propeller_model(bluerov2):
     """B f (linearised at full command) equals the wrench the thrusters really make there."""
-    from urblc.runtime.propeller import PropellerModel
+    from urblc.models.propeller import kernels
 
-    prop = PropellerModel(bluerov2.thrusters, bluerov2.thruster_axes, bluerov2.thruster_positions)
+    prop = kernels.propeller(
+        bluerov2.thrusters, bluerov2.thruster_axes, bluerov2.thruster_positions
+    )
     rated = steady_bollard(bluerov2.thrusters, np.ones(6))
     # [thrust; direction·τ_load] with, at bollard, direction·τ_load = the reaction torque
     wrench_origin = prop.Bt @ np.r_[rated["thrust"], rated["reaction_torque"]]

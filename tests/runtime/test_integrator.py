@@ -10,6 +10,7 @@ from builders import with_water
 
 from urblc.models.fossen import Params as FossenTerms
 from urblc.models.fossen import terms
+from urblc.models.propeller import kernels
 from urblc.runtime.dynamics import System
 from urblc.runtime.integrator import Stepper
 
@@ -47,7 +48,7 @@ WATERS = {
 def with_new_thruster_terms(vehicle):
     """k_q > 0, reverse ≠ 1 and a dead band on t1-t4 (the symmetric η term on t1, t2 and
     URBL's on t3, t4); t5 and t6 table thrusters."""
-    from urblc.compile.thrusters import ThrusterTable
+    from urblc.models.propeller.params import ThrusterTable
 
     p = vehicle.thrusters
     table = np.array([False, False, False, False, True, True])
@@ -89,7 +90,7 @@ def test_fused_rhs_matches_the_plain_equations(bluerov2, water, new_terms):
         q, _ = system.initial_state(position, rng.uniform(-1, 1, size=3))
         y = rng.normal(size=system.ny) * scale
         u = rng.uniform(-1, 1, size=6)
-        fused = stepper.rhs(q, y, system.prop.target(u))[0]
+        fused = stepper.rhs(q, y, kernels.target(system.prop, u))[0]
         plain = system.rhs(q, y, u)
         np.testing.assert_allclose(fused, plain, rtol=1e-12, atol=1e-9 * np.abs(plain).max())
 

@@ -56,7 +56,7 @@ def thruster_curve(
     """
     import numpy as np
 
-    from urblc.compile.thrusters import bollard_curve
+    from urblc.models.propeller.params import bollard_curve
     from urblc.resolve import load_any_vehicle
 
     if not (math.isfinite(voltage) and voltage > 0):

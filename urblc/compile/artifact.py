@@ -18,10 +18,10 @@ import numpy as np
 from urblc.atomic import atomic_write
 from urblc.compile.hydro import LinkField
 from urblc.compile.lumped import LumpedBody
-from urblc.compile.thrusters import ThrusterParams, ThrusterTable
 from urblc.compile.vehicle import CompiledVehicle
 from urblc.errors import ArtifactError
 from urblc.models.base import CompiledModel
+from urblc.models.propeller.params import ThrusterParams, ThrusterTable
 
 FORMAT = "urblc-artifact"
 VERSION = 5  # 5: one container; each force model's arrays under model.<name>.<field>

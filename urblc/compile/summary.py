@@ -10,6 +10,7 @@ from urblc.compile.thrusters import REACHABLE_MIN
 from urblc.compile.vehicle import CompiledVehicle
 from urblc.models import linear_terms, registered
 from urblc.models.base import ModelSummary
+from urblc.models.propeller.summary import describe
 
 AXES = ("surge", "sway", "heave", "roll", "pitch", "yaw")
 UNITS = ("N", "N", "N", "N·m", "N·m", "N·m")
@@ -59,30 +60,6 @@ def warnings(vehicle: CompiledVehicle) -> list[str]:
     return out
 
 
-def thruster_models(vehicle: CompiledVehicle) -> list[str]:
-    """One line per group of thrusters with the same model: what each one is."""
-    p = vehicle.thrusters
-    groups: dict[str, list[str]] = {}
-    for j, name in enumerate(vehicle.thruster_names):
-        table = p.tables[j] if p.tables else None
-        if table is not None:
-            text = f"table of {len(table.command)} points"
-        else:
-            parts = ["motor + propeller"]
-            parts.append("ω|ω| torque" if p.k_q[j] > 0 else "paper's linear torque")
-            if p.reverse[j] != 1.0:
-                parts.append(f"reverse {p.reverse[j]:.2f}")
-            if p.symmetric[j]:
-                parts.append("symmetric η term")
-            if p.dead_band[j] > 0:
-                parts.append(f"dead band {100 * p.dead_band[j]:.1f} %")
-            parts.append(f"J {p.inertia[j]:.2g} kg·m²")
-            text = ", ".join(parts)
-        text += f", {p.voltage[j]:g} V supply, lag {p.lag[j]:g} s"
-        groups.setdefault(text, []).append(name)
-    return [f"{', '.join(names)}: {text}" for text, names in groups.items()]
-
-
 def linear_damping(vehicle: CompiledVehicle) -> np.ndarray:
     """6×6 linear damping at the root: every force model's constant part summed."""
     return linear_terms(vehicle.models)[0]
@@ -129,7 +106,7 @@ def summary(vehicle: CompiledVehicle) -> dict[str, Any]:
         **{key: value for part in parts for key, value in part.json.items()},
         "linear_damping": linear_damping(vehicle).tolist(),
         "thrusters": vehicle.thruster_names,
-        "thruster_models": thruster_models(vehicle),
+        "thruster_models": describe(vehicle.thruster_names, vehicle.thrusters),
         "allocation_matrix": alloc.matrix.tolist(),
         "allocation_rank": alloc.rank,
         "allocation_condition": alloc.condition if np.isfinite(alloc.condition) else None,

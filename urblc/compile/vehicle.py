@@ -16,11 +16,11 @@ import numpy as np
 
 from urblc.compile.hydro import LinkField, centre_of_buoyancy
 from urblc.compile.lumped import LumpedBody
-from urblc.compile.thrusters import Allocation, ThrusterParams, ThrusterTable, allocation
+from urblc.compile.thrusters import Allocation, allocation
 from urblc.models.base import CompileContext, CompiledModel
+from urblc.models.propeller.params import TABLE_ROTOR_INERTIA, ThrusterParams, thruster_params
 
 if TYPE_CHECKING:  # the schema (pydantic models) is not needed to run an artifact
-    from urblc.schema.thruster import Thruster
     from urblc.schema.vehicle import LoadedVehicle
 
 
@@ -90,55 +90,6 @@ class CompiledVehicle:
     def net_buoyancy(self) -> float:
         """Buoyancy minus weight [N]; positive floats up."""
         return (self.fluid_density * self.volume - self.mass) * self.gravity
-
-
-TABLE_ROTOR_INERTIA = 1e-6  # [kg·m²] a table thruster's idle rotor, if none is given
-
-
-def _thruster_params(thrusters: list[Thruster]) -> ThrusterParams:
-    """Per-thruster arrays; a table thruster gets inert motor/propeller constants."""
-
-    def col(get, table_value: float) -> np.ndarray:
-        return np.array(
-            [float(table_value if t.model == "table" else get(t)) for t in thrusters], dtype=float
-        )
-
-    tables = tuple(
-        ThrusterTable(
-            np.array(t.table.command, dtype=float),
-            np.array(t.table.thrust, dtype=float),
-            np.array(
-                t.table.torque if t.table.torque is not None else [0.0] * len(t.table.command),
-                dtype=float,
-            ),
-        )
-        if t.table is not None
-        else None
-        for t in thrusters
-    )
-    return ThrusterParams(
-        resistance=col(lambda t: t.motor.resistance, 0.0),
-        inductance=col(lambda t: t.motor.inductance, 1.0),
-        constant=col(lambda t: t.motor.constant, 0.0),
-        k_m=col(lambda t: t.propeller.k_m, 0.0),
-        k_r=col(lambda t: t.propeller.k_r, 1.0),
-        k_loss=col(lambda t: t.propeller.k_loss, 0.0),
-        efficiency=col(lambda t: t.propeller.efficiency, 1.0),
-        inertia=np.array(
-            [t.rotor.inertia if t.rotor is not None else TABLE_ROTOR_INERTIA for t in thrusters],
-            dtype=float,
-        ),
-        damping=col(lambda t: t.rotor.damping, 0.0),
-        voltage=np.array([float(t.supply.voltage) for t in thrusters], dtype=float),
-        lag=np.array([float(t.supply.lag) for t in thrusters], dtype=float),
-        direction=np.array([float(t.direction) for t in thrusters], dtype=float),
-        k_q=col(lambda t: t.propeller.k_q, 0.0),
-        reverse=col(lambda t: t.propeller.reverse, 1.0),
-        symmetric=col(lambda t: t.propeller.advance_torque == "symmetric", False),
-        dead_band=np.array([float(t.supply.dead_band) for t in thrusters], dtype=float),
-        gain=np.array([float(t.supply.gain) for t in thrusters], dtype=float),
-        tables=tables if any(t is not None for t in tables) else (),
-    )
 
 
 def _area_tensor(area, rotation: np.ndarray) -> np.ndarray:
@@ -249,7 +200,7 @@ def compile_vehicle(loaded: LoadedVehicle) -> CompiledVehicle:
         mass=mass,
         cg=cg,
         thruster_names=list(spec.thrusters),
-        thrusters=_thruster_params(list(spec.thrusters.values())),
+        thrusters=thruster_params(list(spec.thrusters.values())),
         thruster_axes=axes,
         thruster_positions=positions,
         step=sim.step,

@@ -5,12 +5,12 @@
 
 # BEGIN t200
 t200:
-  # Blue Robotics T200, fitted by tools/fit_t200.py (urblc.compile.thruster_fit) to
+  # Blue Robotics T200, fitted by tools/fit_t200.py (urblc.models.propeller.fit) to
   # Blue Robotics' public 16 V bollard data (urblc/data/t200_16V.csv): rms residuals
   # 0.83 % rpm, 0.62 % current, 0.77 % thrust (of full scale);
   # predicts 3.51 kgf at 12 V and 7.20 kgf at 20 V (Blue Robotics: 3.7, 6.7).
   # Fixed, not fitted: k_r (the t200-scaled set), η (URBL), L, ESC gain 1, and J
-  # (estimated: 76 mm propeller + magnet bell, see urblc/compile/thruster_fit.py).
+  # (estimated: 76 mm propeller + magnet bell, see urblc/models/propeller/fit.py).
   model: propeller
   motor: {resistance: 0.2853819072894274, inductance: 0.0001, constant: 0.024098232555116297}
   propeller: {k_m: 0.029810979833613915, k_r: 0.0125, k_loss: 4.5166699078138965e-05,

@@ -10,14 +10,14 @@ import numpy as np
 from urblc.atomic import atomic_write
 from urblc.compile.vehicle import CompiledVehicle
 from urblc.models import water_velocity
+from urblc.models.propeller import kernels
 from urblc.rotations import quat_to_rpy, world_to_body
-from urblc.runtime.propeller import PropellerModel
 from urblc.runtime.simulate import Trajectory
 
 
 def columns(vehicle: CompiledVehicle, traj: Trajectory) -> tuple[list[str], np.ndarray]:
     """Header names (with units) and the table."""
-    prop = PropellerModel(vehicle.thrusters, vehicle.thruster_axes, vehicle.thruster_positions)
+    prop = kernels.propeller(vehicle.thrusters, vehicle.thruster_axes, vehicle.thruster_positions)
     n = prop.n
     nv = 6 + n
     nu = traj.y[:, :6]
@@ -28,7 +28,7 @@ def columns(vehicle: CompiledVehicle, traj: Trajectory) -> tuple[list[str], np.n
     va = relative @ prop.G.T
     current = traj.y[:, nv : nv + n]
     voltage = traj.y[:, nv + n :]
-    thrust = prop.thrust(prop.dir * omega, va, voltage)
+    thrust = kernels.thrust(prop, prop.dir * omega, va, voltage)
     head = [
         "time [s]",
         "x [m]",

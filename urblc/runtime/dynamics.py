@@ -15,8 +15,8 @@ import numpy as np
 
 from urblc.compile.vehicle import CompiledVehicle
 from urblc.models import linear_terms, time_varying, water_velocity
+from urblc.models.propeller import kernels
 from urblc.rotations import world_to_body
-from urblc.runtime.propeller import PropellerModel
 
 
 class System:
@@ -42,7 +42,7 @@ class System:
         self.wrenches = [(m.model.wrench, m.params) for m in self.models if m.model.wrench]
         self.jacobians = [(m.model.jacobian, m.params) for m in self.models if m.model.jacobian]
         self.scratch = np.zeros(6)
-        self.prop = PropellerModel(
+        self.prop = kernels.propeller(
             vehicle.thrusters, vehicle.thruster_axes, vehicle.thruster_positions
         )
         n = self.prop.n
@@ -128,12 +128,12 @@ class System:
         up = self.up_in_body(q)
         rel = self.relative_twist(q, nu)  # drag and propellers see the water's flow
         va = p.G @ rel
-        thrust = p.thrust(s, va, volt)
-        load = p.load_torque(s, va)
+        thrust = kernels.thrust(p, s, va, volt)
+        load = kernels.load_torque(p, s, va)
         tau = self.tau
         wrench = p.Bt @ np.concatenate((thrust, p.dir * load))
         if p.has_table:  # a table's reaction torque, about each axis
-            wrench = wrench + p.Bt[:, n:] @ p.table_torque(volt)
+            wrench = wrench + p.Bt[:, n:] @ kernels.table_torque(p, volt)
         wrench = wrench + self.buoyancy @ up - self.damping @ rel
         flow = self.flow_in_body(q)
         out = self.scratch
@@ -147,7 +147,7 @@ class System:
         out = np.empty(self.ny)
         out[:nv] = self.accelerations(q, v, tau)
         out[nv : nv + n] = (volt - p.R * cur - p.k * s) * p.inv_L
-        out[nv + n :] = (p.target(u) - volt) / p.lag
+        out[nv + n :] = (kernels.target(p, u) - volt) / p.lag
         return out
 
     def accelerations(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
@@ -209,8 +209,8 @@ class System:
         volt = y[nv + n :]
         return {
             "speed": y[6:nv].copy(),
-            "thrust": p.thrust(s, va, volt),
+            "thrust": kernels.thrust(p, s, va, volt),
             "current": y[nv : nv + n].copy(),
-            "supply_current": p.supply_current(volt, y[nv : nv + n]),
+            "supply_current": kernels.supply_current(p, volt, y[nv : nv + n]),
             "voltage": volt.copy(),
         }

@@ -36,6 +36,7 @@ import math
 
 import numpy as np
 
+from urblc.models.propeller import kernels
 from urblc.runtime.dynamics import System
 
 GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
@@ -152,7 +153,7 @@ class Stepper:
     def rhs(
         self, q: np.ndarray, y: np.ndarray, target: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """dy/dt at (q, y) for the lag's voltage targets (``prop.target(u)``) [V].
+        """dy/dt at (q, y) for the lag's voltage targets (``kernels.target(prop, u)``) [V].
 
         Also returns the axial speeds and slips (for W).
         """
@@ -178,16 +179,18 @@ class Stepper:
         if p.has_reverse or p.has_kq or p.has_table or p.has_symmetric:
             s = self.dir * y[6:nv]
             if p.has_reverse or p.has_symmetric:
-                tn[:n] *= p.rho(s)
-                tn[n:] *= p.eta_factor(s, lin[self.r_va])
+                tn[:n] *= kernels.rho(p, s)
+                tn[n:] *= kernels.eta_factor(p, s, lin[self.r_va])
             if p.has_kq:
                 tn[n:] += self.kq * s * np.abs(s)
         sysm = self.system
         if p.has_table:
             volt = y[nv + n :]
-            tn[:n] += p.thrust(np.zeros(n), np.zeros(n), volt)  # the tables (k_m = 0 there)
+            tn[:n] += kernels.thrust(
+                p, np.zeros(n), np.zeros(n), volt
+            )  # the tables (k_m = 0 there)
             tau = lin[:nv] + self.N @ tn
-            tau[:6] += p.Bt[:, n:] @ p.table_torque(volt)
+            tau[:6] += p.Bt[:, n:] @ kernels.table_torque(p, volt)
         else:
             tau = lin[:nv] + self.N @ tn
         if self.wrenches:
@@ -223,7 +226,7 @@ class Stepper:
         integrate = self.system.integrate
         (winv, one_a0, a1, one_b, cj, cl, cjcl, cw0, gh_l, vfac, a_q) = self._coefficients(h)
         p = self.prop
-        target = p.target(u)
+        target = kernels.target(p, u)
         f0, va, slip = self.rhs(q, y, target)
         if self.stiff:  # quadratic damping, the sea floor: W's body block at this state
             jacobian = self.system.body_jacobian_at(q, y[:6])
@@ -231,7 +234,7 @@ class Stepper:
                 winv = np.linalg.inv(np.eye(6) - GAMMA * h * jacobian)
         # per-thruster 2×2 blocks of W⁻¹ and the coupling of ω to ν
         s = self.dir * y[6:nv]
-        eta = p.eta_factor(s, va)
+        eta = kernels.eta_factor(p, s, va)
         one_a = one_a0 + a1 * eta * va
         if p.has_kq:  # the k_q s|s| torque's exact −2 k_q |s|
             one_a = one_a + a_q * np.abs(s)

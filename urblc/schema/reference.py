@@ -14,8 +14,8 @@ from pydantic_core import PydanticUndefined
 
 from urblc.models import registered
 from urblc.models.fossen import Fossen
+from urblc.models.propeller.schema import Motor, Propeller, Rotor, Supply, Thruster
 from urblc.schema.profile import Demand, ProfileSpec, Segment
-from urblc.schema.thruster import Motor, Propeller, Rotor, Supply, Thruster
 from urblc.schema.vehicle import InitialPose, LinkHydro, Simulation, VehicleSpec, Water
 
 

@@ -23,8 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from urblc.compile.thrusters import ThrusterParams, steady_bollard
 from urblc.errors import UrblcError
+from urblc.models.propeller.params import ThrusterParams, steady_bollard
 
 KGF = 9.80665  # [N] per kilogram-force
 RPM = 2.0 * np.pi / 60.0  # [rad/s] per rpm
