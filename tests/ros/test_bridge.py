@@ -1,4 +1,4 @@
-"""The ROS bridge's link side (urblc.ros.bridge.Relay) against fake simulators; no ROS."""
+"""The ROS bridge's link side (urblc.link.ros_bridge.Relay) against fake simulators; no ROS."""
 
 from __future__ import annotations
 
@@ -13,7 +13,8 @@ from pathlib import Path
 import pytest
 
 from urblc.errors import ProtocolError
-from urblc.ros import bridge
+from urblc.link import protocol
+from urblc.link import ros_bridge as bridge
 
 STATE = {
     "state": 0.02,
@@ -341,23 +342,56 @@ def test_port_in_use_fails_at_start():
             relay.start()
 
 
-def test_module_imports_without_ros_or_numpy():
-    """The node must run under a python that has rospy but not urblc's dependencies."""
-    path = Path(bridge.__file__)
-    code = (
-        "import sys, runpy; sys.modules['numpy'] = None; sys.modules['pinocchio'] = None\n"
-        f"sys.argv = [{str(path)!r}, '--help']\n"
-        f"runpy.run_path({str(path)!r}, run_name='__main__')"
-    )
-    out = subprocess.run(
-        [sys.executable, "-I", "-S", "-c", code],  # no site-packages: urblc from __file__
+def run_script(*args: str, stdin: str = "") -> subprocess.CompletedProcess[str]:
+    """The bridge run as a script, as the system python runs it: no site-packages (-S), so
+    neither urblc nor numpy nor rospy; no PYTHON* variables (-E). Not -I: since 3.11 it
+    implies -P, which keeps the script's own folder off the path."""
+    return subprocess.run(
+        [sys.executable, "-E", "-s", "-S", *args],
+        input=stdin,
         capture_output=True,
         text=True,
         timeout=30,
         cwd="/",
     )
+
+
+def test_script_runs_without_urblc_ros_or_numpy():
+    """The node must run under a python that has rospy but not urblc's dependencies."""
+    out = run_script(bridge.__file__, "--help")
     assert out.returncode == 0, out.stderr
-    assert "usage:" in out.stdout
+    assert out.stdout.startswith("usage: /usr/bin/python3 ros_bridge.py")
+    out = run_script(bridge.__file__)  # past the wire format, then: no rospy here
+    assert out.returncode == 1
+    assert out.stdout == "" and out.stderr.count("\n") == 1, out.stderr
+    assert out.stderr.startswith("urblc ros bridge: No module named 'rospy'; run it with")
+
+
+def test_script_imports_the_wire_format_beside_it():
+    """Run as a script, ``import protocol`` is urblc.link.protocol's file, plainly."""
+    probe = (
+        "import sys; m = sys.modules['protocol']; e = m.ProtocolError('bad', 7)\n"
+        "print(m.__file__, 'urblc' in sys.modules, str(e), e.offset, sep='|')\n"
+    )
+    out = run_script("-i", bridge.__file__, "--help", stdin=probe)  # -i: probe after main
+    lines = out.stdout.splitlines()
+    assert lines[-1].split("|") == [
+        str(Path(protocol.__file__).resolve()),
+        "False",
+        str(ProtocolError("bad", 7)),
+        "7",
+    ], out.stderr
+
+
+def test_nothing_in_urblc_edits_sys_path():
+    root = Path(bridge.__file__).resolve().parents[1]
+    hits = [
+        f"{path.relative_to(root.parent)}:{n}"
+        for path in sorted(root.rglob("*.py"))
+        for n, line in enumerate(path.read_text().splitlines(), 1)
+        if "sys.path" in line
+    ]
+    assert not hits, hits
 
 
 def test_threads_end_on_stop():

@@ -23,11 +23,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import urblc.ros.bridge
+import urblc.link.ros_bridge
 
 ROSCORE = Path("/usr/bin/roscore")
 SYSTEM_PYTHON = "/usr/bin/python3"  # Debian's rospy lives here, not in this interpreter
-BRIDGE = str(Path(urblc.ros.bridge.__file__).resolve())
+BRIDGE = str(Path(urblc.link.ros_bridge.__file__).resolve())
 URBLC = [sys.executable, "-c", "import sys; from urblc.cli import main; sys.exit(main())"]
 
 pytestmark = [
@@ -309,7 +309,7 @@ def test_bridge_relays_demand_and_publishes_odometry_for_a_fake_simulator(ros):
     )
     try:
         ros.flowing("/demand")
-        reader = urblc.ros.bridge.protocol.FrameReader()
+        reader = urblc.link.ros_bridge.protocol.FrameReader()
         got: list[dict] = []
         with socket.create_connection(("127.0.0.1", ros.bridge_port), timeout=5) as sim:
             sim.sendall(

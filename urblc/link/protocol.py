@@ -1,5 +1,9 @@
 """The urblc control-link wire protocol, version 1 (stdlib only: the ROS bridge shares it).
 
+Besides the standard library it imports only ``urblc.errors.ProtocolError``, and that only
+as ``urblc.link.protocol``: the ROS bridge (``ros_bridge.py``, in this folder) runs as a
+script under a python without urblc and imports this file as the plain module ``protocol``.
+
 Transport: TCP, loopback by default. Framing: one UTF-8 JSON object per line, ended by
 ``\\n``, at most ``MAX_FRAME`` bytes including the newline. Each side first sends a hello:
 
@@ -37,7 +41,17 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from urblc.errors import ProtocolError
+if __package__:  # urblc.link.protocol: a ProtocolError is a UrblcError, which the CLI reports
+    from urblc.errors import ProtocolError
+else:  # `protocol` beside the ROS bridge run as a script: no urblc, and no need of its errors
+
+    class ProtocolError(Exception):  # type: ignore[no-redef]
+        """``urblc.errors.ProtocolError`` without urblc: the same message and ``offset``."""
+
+        def __init__(self, message: str, offset: int | None = None) -> None:
+            self.offset = offset
+            super().__init__(message if offset is None else f"byte {offset}: {message}")
+
 
 VERSION = 1
 MAX_FRAME = 4096  # bytes, newline included

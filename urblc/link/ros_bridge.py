@@ -1,10 +1,11 @@
 """A ROS 1 node relaying between ROS topics and urblc's control link (docs/ros.md).
 
 It runs under the system python with rospy (Debian's ``ros-core``) and needs none of
-urblc's numerical dependencies: besides ROS it imports only ``urblc.link.protocol``
-(stdlib), found next to this file, so it works from an installed urblc or a checkout::
+urblc's numerical dependencies: besides ROS it imports only the wire format, the plain
+module ``protocol`` beside it (``urblc.link.protocol``: python puts a script's own folder
+on the path), so it works from an installed urblc or a checkout::
 
-    /usr/bin/python3 "$(python3 -c 'import urblc.ros.bridge as b; print(b.__file__)')" \\
+    /usr/bin/python3 "$(python3 -c 'import urblc.link.ros_bridge as b; print(b.__file__)')" \\
         _port:=9092
 
 Topics (relative names, so ``joy:=/other`` remapping and namespaces work):
@@ -27,9 +28,7 @@ simulator that connects late gets it (right after its hello). Private parameters
 from __future__ import annotations
 
 import contextlib
-import importlib
 import math
-import os
 import socket
 import sys
 import threading
@@ -38,22 +37,10 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-
-def _load_protocol() -> Any:
-    """``urblc.link.protocol`` from the urblc this file belongs to, without numpy & co."""
-    here = os.path.dirname(os.path.abspath(__file__))  # .../urblc/ros
-    parent = os.path.dirname(os.path.dirname(here))  # the folder holding urblc/
-    added = parent not in sys.path
-    if added:
-        sys.path.insert(0, parent)
-    try:
-        return importlib.import_module("urblc.link.protocol")
-    finally:
-        if added:  # keep a venv's site-packages from shadowing the system's (yaml, ...)
-            sys.path.remove(parent)
-
-
-protocol = _load_protocol()
+if __package__:  # imported as urblc.link.ros_bridge (tests, the venv)
+    from urblc.link import protocol
+else:  # run as a script by the system python, which has no urblc: its own folder is on the path
+    import protocol  # type: ignore[no-redef]
 
 NAME = "ros_bridge"
 DEFAULT_PORT = 9092
@@ -476,7 +463,7 @@ def _transform(state: State, stamp: Any, world: str, child: str) -> Any:
     return TFMessage([tf])
 
 
-USAGE = """usage: /usr/bin/python3 bridge.py [_mode:=server|client] [_host:=127.0.0.1]
+USAGE = """usage: /usr/bin/python3 ros_bridge.py [_mode:=server|client] [_host:=127.0.0.1]
        [_port:=9092] [_world_frame:=world] [_child_frame:=base_link]
        [_publish_tf:=true] [_resend_rate:=20] [joy:=/other ...]   (docs/ros.md)"""
 

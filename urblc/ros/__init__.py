@@ -1,1 +1,0 @@
-"""ROS 1 side of the control link (runs under the system python with rospy)."""
