@@ -1,4 +1,5 @@
-"""The ROS bridge's link side (urblc.link.ros_bridge.Relay) against fake simulators; no ROS."""
+"""The ROS bridge without ROS: its frames, its link side (ros_relay.Relay) against fake
+simulators, and the bridge run as a script by a python without urblc."""
 
 from __future__ import annotations
 
@@ -13,8 +14,7 @@ from pathlib import Path
 import pytest
 
 from urblc.errors import ProtocolError
-from urblc.link import protocol
-from urblc.link import ros_bridge as bridge
+from urblc.link import protocol, ros_bridge, ros_messages, ros_relay
 
 STATE = {
     "state": 0.02,
@@ -48,8 +48,8 @@ class Recorder:
 
     def __init__(self):
         self.lines: list[tuple[str, str]] = []
-        self.states: list[bridge.State] = []
-        self.log = bridge.Log(
+        self.states: list[ros_messages.State] = []
+        self.log = ros_relay.Log(
             lambda m: self.lines.append(("info", m)),
             lambda m: self.lines.append(("warn", m)),
             lambda m: self.lines.append(("error", m)),
@@ -65,7 +65,7 @@ class FakeSim:
     def __init__(self, sock: socket.socket):
         self.sock = sock
         self.sock.settimeout(0.05)
-        self.reader = bridge.protocol.FrameReader()
+        self.reader = protocol.FrameReader()
         self.frames: list[dict] = []
         self.eof = False
 
@@ -106,7 +106,7 @@ class FakeSim:
 @pytest.fixture
 def server():
     rec = Recorder()
-    relay = bridge.Relay("server", "127.0.0.1", 0, rec.states.append, rec.log, resend_rate=20.0)
+    relay = ros_relay.Relay("server", "127.0.0.1", 0, rec.states.append, rec.log, resend_rate=20.0)
     relay.start()
     try:
         yield relay, rec
@@ -118,27 +118,27 @@ def server():
 
 
 def test_demand_is_clipped_per_axis():
-    frame = bridge.demand_frame((2.0, -0.5, -7.0), (0.0, 0.25, -1.5))
+    frame = ros_messages.demand_frame((2.0, -0.5, -7.0), (0.0, 0.25, -1.5))
     assert frame == {"cmd": "demand", "demand": [1.0, -0.5, -1.0, 0.0, 0.25, -1.0]}
-    bridge.protocol.parse_command(frame, 6)  # what the simulator accepts
+    protocol.parse_command(frame, 6)  # what the simulator accepts
 
 
 def test_joy_and_thrusters_are_clipped_and_valid():
-    joy = bridge.joy_frame([0.0, 1.0000001, -3.0], [0, 1])
+    joy = ros_messages.joy_frame([0.0, 1.0000001, -3.0], [0, 1])
     assert joy == {"cmd": "joy", "axes": [0.0, 1.0, -1.0], "buttons": [0, 1]}
-    bridge.protocol.parse_command(joy, 6)
-    thr = bridge.thrusters_frame([0.3, -2.0, 0.0, 0.0, 0.0, 1.5])
+    protocol.parse_command(joy, 6)
+    thr = ros_messages.thrusters_frame([0.3, -2.0, 0.0, 0.0, 0.0, 1.5])
     assert thr["u"] == [0.3, -1.0, 0.0, 0.0, 0.0, 1.0]
-    bridge.protocol.parse_command(thr, 6)
+    protocol.parse_command(thr, 6)
 
 
 @pytest.mark.parametrize(
     ("build", "message"),
     [
-        (lambda: bridge.demand_frame((math.nan, 0, 0), (0, 0, 0)), "demand must be finite"),
-        (lambda: bridge.thrusters_frame([0.1, math.inf]), "thruster commands must be finite"),
-        (lambda: bridge.thrusters_frame([]), "thruster_commands is empty"),
-        (lambda: bridge.joy_frame([0.0] * 65, []), "at most 64 axes"),
+        (lambda: ros_messages.demand_frame((math.nan, 0, 0), (0, 0, 0)), "demand must be finite"),
+        (lambda: ros_messages.thrusters_frame([0.1, math.inf]), "thruster commands must be finite"),
+        (lambda: ros_messages.thrusters_frame([]), "thruster_commands is empty"),
+        (lambda: ros_messages.joy_frame([0.0] * 65, []), "at most 64 axes"),
     ],
 )
 def test_unusable_messages_are_refused(build, message):
@@ -147,7 +147,7 @@ def test_unusable_messages_are_refused(build, message):
 
 
 def test_state_parses_and_normalises_the_quaternion():
-    state = bridge.parse_state(STATE)
+    state = ros_messages.parse_state(STATE)
     assert state.position == (1.0, 2.0, -3.0)
     assert state.orientation == (0.0, 0.0, 0.0, 1.0)
     assert state.linear == (0.5, 0.0, 0.0) and state.angular == (0.0, 0.0, 0.1)
@@ -167,7 +167,7 @@ def test_state_parses_and_normalises_the_quaternion():
 )
 def test_bad_states_say_what_is_wrong(change, message):
     with pytest.raises(ProtocolError, match=message):
-        bridge.parse_state({**STATE, **change})
+        ros_messages.parse_state({**STATE, **change})
 
 
 # --- the link -------------------------------------------------------------------------------
@@ -175,7 +175,7 @@ def test_bad_states_say_what_is_wrong(change, message):
 
 def test_server_greets_forwards_and_resends_the_latest(server):
     relay, rec = server
-    relay.command(bridge.demand_frame((0.5, 0, 0), (0, 0, 0)))  # before any simulator
+    relay.command(ros_messages.demand_frame((0.5, 0, 0), (0, 0, 0)))  # before any simulator
     sim = FakeSim.connect(relay.port)
     try:
         sim.until(lambda fs: len(fs) >= 1, what="the bridge's hello")
@@ -185,7 +185,7 @@ def test_server_greets_forwards_and_resends_the_latest(server):
         sim.send(HELLO)
         sim.until(lambda fs: len(fs) >= 2, what="the held command")
         assert sim.frames[1] == {"cmd": "demand", "demand": [0.5, 0, 0, 0, 0, 0], "seq": 1}
-        relay.command(bridge.joy_frame([0.0, 0.0, 0.0, 0.0, 1.0], []))
+        relay.command(ros_messages.joy_frame([0.0, 0.0, 0.0, 0.0, 1.0], []))
         sim.until(lambda fs: any(f.get("cmd") == "joy" for f in fs), what="the joy frame")
         start = len(sim.commands())
         sim.pump(0.5)  # nothing new from ROS: the latest comes again at ~20 Hz
@@ -215,7 +215,7 @@ def test_bad_frames_are_logged_and_ignored(server):
 
 def test_server_waits_for_the_next_simulator_and_replaces_a_stale_one(server):
     relay, rec = server
-    relay.command(bridge.demand_frame((0, 0, 0.3), (0, 0, 0)))
+    relay.command(ros_messages.demand_frame((0, 0, 0.3), (0, 0, 0)))
     first = FakeSim.connect(relay.port)
     first.send(HELLO)
     first.until(lambda fs: len(fs) >= 2)
@@ -245,7 +245,7 @@ def test_wrong_thruster_count_is_not_sent(server):
     try:
         sim.send(HELLO)
         wait_for(lambda: rec.said("info", "simulating"))
-        relay.command(bridge.thrusters_frame([0.1, 0.2]))
+        relay.command(ros_messages.thrusters_frame([0.1, 0.2]))
         sim.pump(0.3)
         assert not any(f.get("cmd") == "thrusters" for f in sim.frames)
         assert rec.said("warn", "thruster_commands has 2 values, the vehicle 6 thrusters")
@@ -280,7 +280,7 @@ def test_client_retries_until_urblc_serve_is_there_and_after_it_left():
         probe.bind(("127.0.0.1", 0))
         port = probe.getsockname()[1]
     rec = Recorder()
-    relay = bridge.Relay("client", "127.0.0.1", port, rec.states.append, rec.log)
+    relay = ros_relay.Relay("client", "127.0.0.1", port, rec.states.append, rec.log)
     relay.start()
     listener = socket.socket()
     try:
@@ -306,14 +306,14 @@ def test_client_retries_until_urblc_serve_is_there_and_after_it_left():
 def test_a_command_too_long_for_the_wire_is_refused(server):
     relay, _rec = server
     with pytest.raises(ValueError, match="exceeds the 4096-byte limit"):
-        relay.command(bridge.thrusters_frame([0.123456789] * 400))
-    relay.command(bridge.thrusters_frame([0.5] * 6))  # the relay carries on
+        relay.command(ros_messages.thrusters_frame([0.123456789] * 400))
+    relay.command(ros_messages.thrusters_frame([0.5] * 6))  # the relay carries on
 
 
 def test_server_listens_on_ipv6_loopback_too():
     if not socket.has_ipv6:
         pytest.skip("no IPv6")
-    relay = bridge.Relay("server", "::1", 0, print, bridge.Log(print, print, print))
+    relay = ros_relay.Relay("server", "::1", 0, print, ros_relay.Log(print, print, print))
     try:
         relay.start()
     except OSError as err:
@@ -328,16 +328,16 @@ def test_server_listens_on_ipv6_loopback_too():
 
 def test_bad_parameters_are_refused():
     with pytest.raises(ValueError, match="mode must be 'server' or 'client'"):
-        bridge.Relay("listen", "127.0.0.1", 9092, print)
+        ros_relay.Relay("listen", "127.0.0.1", 9092, print)
     with pytest.raises(ValueError, match=r"port must be within 1\.\.65535"):
-        bridge.Relay("client", "127.0.0.1", 0, print)
+        ros_relay.Relay("client", "127.0.0.1", 0, print)
 
 
 def test_port_in_use_fails_at_start():
     with socket.socket() as taken:
         taken.bind(("127.0.0.1", 0))
         taken.listen(1)
-        relay = bridge.Relay("server", "127.0.0.1", taken.getsockname()[1], print)
+        relay = ros_relay.Relay("server", "127.0.0.1", taken.getsockname()[1], print)
         with pytest.raises(OSError):
             relay.start()
 
@@ -358,10 +358,10 @@ def run_script(*args: str, stdin: str = "") -> subprocess.CompletedProcess[str]:
 
 def test_script_runs_without_urblc_ros_or_numpy():
     """The node must run under a python that has rospy but not urblc's dependencies."""
-    out = run_script(bridge.__file__, "--help")
+    out = run_script(ros_bridge.__file__, "--help")
     assert out.returncode == 0, out.stderr
     assert out.stdout.startswith("usage: /usr/bin/python3 ros_bridge.py")
-    out = run_script(bridge.__file__)  # past the wire format, then: no rospy here
+    out = run_script(ros_bridge.__file__)  # past the wire format, then: no rospy here
     assert out.returncode == 1
     assert out.stdout == "" and out.stderr.count("\n") == 1, out.stderr
     assert out.stderr.startswith("urblc ros bridge: No module named 'rospy'; run it with")
@@ -371,12 +371,14 @@ def test_script_imports_the_wire_format_beside_it():
     """Run as a script, ``import protocol`` is urblc.link.protocol's file, plainly."""
     probe = (
         "import sys; m = sys.modules['protocol']; e = m.ProtocolError('bad', 7)\n"
-        "print(m.__file__, 'urblc' in sys.modules, str(e), e.offset, sep='|')\n"
+        "same = sys.modules['ros_relay'].protocol is m is sys.modules['ros_messages'].protocol\n"
+        "print(m.__file__, same, 'urblc' in sys.modules, str(e), e.offset, sep='|')\n"
     )
-    out = run_script("-i", bridge.__file__, "--help", stdin=probe)  # -i: probe after main
+    out = run_script("-i", ros_bridge.__file__, "--help", stdin=probe)  # -i: probe after main
     lines = out.stdout.splitlines()
     assert lines[-1].split("|") == [
         str(Path(protocol.__file__).resolve()),
+        "True",
         "False",
         str(ProtocolError("bad", 7)),
         "7",
@@ -384,7 +386,7 @@ def test_script_imports_the_wire_format_beside_it():
 
 
 def test_nothing_in_urblc_edits_sys_path():
-    root = Path(bridge.__file__).resolve().parents[1]
+    root = Path(ros_bridge.__file__).resolve().parents[1]
     hits = [
         f"{path.relative_to(root.parent)}:{n}"
         for path in sorted(root.rglob("*.py"))
@@ -395,7 +397,7 @@ def test_nothing_in_urblc_edits_sys_path():
 
 
 def test_threads_end_on_stop():
-    relay = bridge.Relay("server", "127.0.0.1", 0, print, bridge.Log(print, print, print))
+    relay = ros_relay.Relay("server", "127.0.0.1", 0, print, ros_relay.Log(print, print, print))
     relay.start()
     relay.stop()
     assert relay._threads and not any(t.is_alive() for t in relay._threads)

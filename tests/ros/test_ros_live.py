@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import urblc.link.protocol
 import urblc.link.ros_bridge
 
 ROSCORE = Path("/usr/bin/roscore")
@@ -309,7 +310,7 @@ def test_bridge_relays_demand_and_publishes_odometry_for_a_fake_simulator(ros):
     )
     try:
         ros.flowing("/demand")
-        reader = urblc.link.ros_bridge.protocol.FrameReader()
+        reader = urblc.link.protocol.FrameReader()
         got: list[dict] = []
         with socket.create_connection(("127.0.0.1", ros.bridge_port), timeout=5) as sim:
             sim.sendall(
