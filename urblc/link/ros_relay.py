@@ -1,148 +1,30 @@
-"""A ROS 1 node relaying between ROS topics and urblc's control link (docs/ros.md).
+"""The ROS bridge's TCP side, ROS-free: one simulator at a time, the latest command re-sent.
 
-It runs under the system python with rospy (Debian's ``ros-core``) and needs none of
-urblc's numerical dependencies: besides ROS it imports only ``urblc.link.protocol``
-(stdlib), found next to this file, so it works from an installed urblc or a checkout::
-
-    /usr/bin/python3 "$(python3 -c 'import urblc.ros.bridge as b; print(b.__file__)')" \\
-        _port:=9092
-
-Topics (relative names, so ``joy:=/other`` remapping and namespaces work):
-
-- ``joy`` (sensor_msgs/Joy) -> a "joy" frame (axes clipped to [-1, 1], buttons);
-- ``thruster_commands`` (std_msgs/Float64MultiArray) -> a "thrusters" frame, clipped;
-- ``demand`` (geometry_msgs/Twist) -> a "demand" frame [linear.x, linear.y, linear.z,
-  angular.x, angular.y, angular.z], each clipped to [-1, 1];
-- state frames -> ``odom`` (nav_msgs/Odometry: pose in ``~world_frame``, twist in
-  ``~child_frame`` as REP-105 says) and, when tf2_msgs is installed, ``/tf``.
-
-The latest command of any kind is sent at once and re-sent at ``~resend_rate`` Hz, so a
-simulator that connects late gets it (right after its hello). Private parameters:
-``~mode`` (``server``, the default: the model connects to us, as in the paper; or
-``client``: we connect to ``urblc serve``), ``~host`` (127.0.0.1), ``~port`` (9092),
-``~world_frame`` (world), ``~child_frame`` (base_link), ``~publish_tf`` (true),
-``~resend_rate`` (20 Hz).
+A sibling of ``ros_bridge.py``, imported the same two ways (see there).
 """
 
 from __future__ import annotations
 
 import contextlib
-import importlib
 import math
-import os
 import socket
-import sys
 import threading
 import time
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable
 from typing import Any
 
-
-def _load_protocol() -> Any:
-    """``urblc.link.protocol`` from the urblc this file belongs to, without numpy & co."""
-    here = os.path.dirname(os.path.abspath(__file__))  # .../urblc/ros
-    parent = os.path.dirname(os.path.dirname(here))  # the folder holding urblc/
-    added = parent not in sys.path
-    if added:
-        sys.path.insert(0, parent)
-    try:
-        return importlib.import_module("urblc.link.protocol")
-    finally:
-        if added:  # keep a venv's site-packages from shadowing the system's (yaml, ...)
-            sys.path.remove(parent)
-
-
-protocol = _load_protocol()
+if __package__:  # imported as urblc.link.ros_relay (tests, the venv)
+    from urblc.link import protocol
+    from urblc.link.ros_messages import State, parse_state
+else:  # beside ros_bridge.py run as a script by a python without urblc
+    import protocol  # type: ignore[no-redef]
+    from ros_messages import State, parse_state  # type: ignore[no-redef]
 
 NAME = "ros_bridge"
-DEFAULT_PORT = 9092
 RESEND_RATE = 20.0  # [Hz]
 RETRY = 1.0  # [s] between connection attempts (client mode)
 IO_TIMEOUT = 0.5  # [s] socket time-out, so threads notice shutdown
 WARN_EVERY = 5.0  # [s] at most one warning of a kind this often
-
-
-# --- ROS-free helpers: commands and states ----------------------------------------------
-
-
-def _clip(value: float) -> float:
-    return max(-1.0, min(1.0, value))
-
-
-def _finite(values: Sequence[float], what: str) -> list[float]:
-    out = [float(v) for v in values]
-    if not all(math.isfinite(v) for v in out):
-        raise ValueError(f"{what} must be finite numbers")
-    return out
-
-
-def joy_frame(axes: Sequence[float], buttons: Sequence[int]) -> dict[str, Any]:
-    """A "joy" frame from sensor_msgs/Joy fields; axes clipped to [-1, 1]."""
-    if len(axes) > protocol.MAX_JOY or len(buttons) > protocol.MAX_JOY:
-        raise ValueError(f"a Joy message may have at most {protocol.MAX_JOY} axes and buttons")
-    values = [_clip(a) for a in _finite(axes, "joy axes")]
-    return {"cmd": "joy", "axes": values, "buttons": [int(b) for b in buttons]}
-
-
-def thrusters_frame(u: Sequence[float]) -> dict[str, Any]:
-    """A "thrusters" frame; each command clipped to [-1, 1]."""
-    if not u:
-        raise ValueError("thruster_commands is empty")
-    return {"cmd": "thrusters", "u": [_clip(v) for v in _finite(u, "thruster commands")]}
-
-
-def demand_frame(linear: Sequence[float], angular: Sequence[float]) -> dict[str, Any]:
-    """A "demand" frame [surge, sway, heave, roll, pitch, yaw], each clipped to [-1, 1]."""
-    values = _finite([*linear, *angular], "demand")
-    return {"cmd": "demand", "demand": [_clip(v) for v in values]}
-
-
-@dataclass(frozen=True)
-class State:
-    """A simulator state frame: world pose, body-frame (FLU) twist."""
-
-    t: float  # [s] simulated time
-    position: tuple[float, ...]  # [m] x, y, z (world ENU)
-    orientation: tuple[float, ...]  # qx, qy, qz, qw (unit)
-    linear: tuple[float, ...]  # [m/s] u, v, w
-    angular: tuple[float, ...]  # [rad/s] p, q, r
-    seq: int | None
-
-
-def _vector(frame: dict[str, Any], key: str, count: int) -> tuple[float, ...]:
-    value = frame.get(key)
-    if not isinstance(value, list) or len(value) != count:
-        raise protocol.ProtocolError(f"state frame: '{key}' must be a list of {count} numbers")
-    for item in value:
-        if isinstance(item, bool) or not isinstance(item, int | float):
-            raise protocol.ProtocolError(f"state frame: '{key}' holds {item!r}")
-        if not math.isfinite(item):
-            raise protocol.ProtocolError(f"state frame: '{key}' holds {item!r}")
-    return tuple(float(v) for v in value)
-
-
-def parse_state(frame: dict[str, Any]) -> State:
-    """Validate a state frame; ``ProtocolError`` says what is wrong."""
-    t = frame.get("state")
-    if isinstance(t, bool) or not isinstance(t, int | float) or not math.isfinite(t):
-        raise protocol.ProtocolError(f"state frame: 'state' must be a time, got {t!r}")
-    quat = _vector(frame, "orientation", 4)
-    norm = math.sqrt(sum(c * c for c in quat))
-    if abs(norm - 1.0) > 0.01:
-        raise protocol.ProtocolError(f"state frame: orientation of norm {norm:g}, not a unit")
-    seq = frame.get("seq")
-    return State(
-        float(t),
-        _vector(frame, "position", 3),
-        tuple(c / norm for c in quat),
-        _vector(frame, "linear", 3),
-        _vector(frame, "angular", 3),
-        seq if isinstance(seq, int) and not isinstance(seq, bool) else None,
-    )
-
-
-# --- the control link, ROS-free -----------------------------------------------------------
 
 
 class Log:
@@ -427,153 +309,3 @@ class Relay:
         if now - self._warned.get(kind, -math.inf) >= WARN_EVERY:
             self._warned[kind] = now
             self.log.warn(message)
-
-
-# --- the ROS node -------------------------------------------------------------------------
-
-
-def _odometry(state: State, stamp: Any, world: str, child: str) -> Any:
-    from nav_msgs.msg import Odometry
-
-    msg = Odometry()
-    msg.header.stamp = stamp
-    msg.header.frame_id = world
-    msg.child_frame_id = child
-    pose = msg.pose.pose
-    pose.position.x, pose.position.y, pose.position.z = state.position
-    o = pose.orientation
-    o.x, o.y, o.z, o.w = state.orientation
-    twist = msg.twist.twist
-    twist.linear.x, twist.linear.y, twist.linear.z = state.linear
-    twist.angular.x, twist.angular.y, twist.angular.z = state.angular
-    return msg
-
-
-def _tf_publisher() -> Any:
-    """A /tf publisher, or None (logged) without tf2_msgs (python3-tf2-msgs)."""
-    import rospy
-
-    try:
-        from tf2_msgs.msg import TFMessage
-    except ImportError:
-        rospy.loginfo("tf2_msgs not installed (apt install python3-tf2-msgs): no /tf")
-        return None
-    return rospy.Publisher("/tf", TFMessage, queue_size=10)
-
-
-def _transform(state: State, stamp: Any, world: str, child: str) -> Any:
-    from geometry_msgs.msg import TransformStamped
-    from tf2_msgs.msg import TFMessage
-
-    tf = TransformStamped()
-    tf.header.stamp = stamp
-    tf.header.frame_id = world
-    tf.child_frame_id = child
-    t = tf.transform.translation
-    t.x, t.y, t.z = state.position
-    r = tf.transform.rotation
-    r.x, r.y, r.z, r.w = state.orientation
-    return TFMessage([tf])
-
-
-USAGE = """usage: /usr/bin/python3 bridge.py [_mode:=server|client] [_host:=127.0.0.1]
-       [_port:=9092] [_world_frame:=world] [_child_frame:=base_link]
-       [_publish_tf:=true] [_resend_rate:=20] [joy:=/other ...]   (docs/ros.md)"""
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Run the node until ROS shuts down; 0 on a clean exit, 1 on bad parameters."""
-    argv = list(sys.argv if argv is None else argv)
-    if any(a in ("-h", "--help") for a in argv[1:]):
-        print(USAGE)
-        return 0
-    try:
-        import rospy
-        from geometry_msgs.msg import Twist
-        from nav_msgs.msg import Odometry
-        from sensor_msgs.msg import Joy
-        from std_msgs.msg import Float64MultiArray
-    except ImportError as err:
-        print(
-            f"urblc ros bridge: {err}; run it with the system python (/usr/bin/python3) "
-            "after `apt install ros-core python3-sensor-msgs python3-geometry-msgs "
-            "python3-nav-msgs python3-std-msgs`",
-            file=sys.stderr,
-        )
-        return 1
-
-    rospy.init_node("urblc_bridge", argv=argv)
-    mode = str(rospy.get_param("~mode", "server"))
-    host = str(rospy.get_param("~host", "127.0.0.1"))
-    world = str(rospy.get_param("~world_frame", "world"))
-    child = str(rospy.get_param("~child_frame", "base_link"))
-    try:
-        port = int(rospy.get_param("~port", DEFAULT_PORT))
-        rate = float(rospy.get_param("~resend_rate", RESEND_RATE))
-    except (TypeError, ValueError) as err:
-        rospy.logfatal(f"bad parameter: {err}")
-        return 1
-
-    odom_pub = rospy.Publisher("odom", Odometry, queue_size=10)
-    tf_pub = _tf_publisher() if rospy.get_param("~publish_tf", True) else None
-
-    def on_state(state: State) -> None:
-        if rospy.is_shutdown():
-            return
-        stamp = rospy.Time.now()
-        odom_pub.publish(_odometry(state, stamp, world, child))
-        if tf_pub is not None:
-            tf_pub.publish(_transform(state, stamp, world, child))
-
-    log = Log(rospy.loginfo, rospy.logwarn, rospy.logerr)
-    try:
-        relay = Relay(mode, host, port, on_state, log, rate)
-    except ValueError as err:
-        rospy.logfatal(f"bad parameter: {err}")
-        return 1
-
-    def forward(build: Callable[[], dict[str, Any]], topic: str) -> None:
-        try:
-            relay.command(build())
-        except ValueError as err:
-            rospy.logwarn_throttle(WARN_EVERY, f"{topic}: message ignored: {err}")
-
-    rospy.Subscriber(
-        "joy", Joy, lambda m: forward(lambda: joy_frame(m.axes, m.buttons), "joy"), queue_size=1
-    )
-    rospy.Subscriber(
-        "thruster_commands",
-        Float64MultiArray,
-        lambda m: forward(lambda: thrusters_frame(m.data), "thruster_commands"),
-        queue_size=1,
-    )
-    rospy.Subscriber(
-        "demand",
-        Twist,
-        lambda m: forward(
-            lambda: demand_frame(
-                (m.linear.x, m.linear.y, m.linear.z), (m.angular.x, m.angular.y, m.angular.z)
-            ),
-            "demand",
-        ),
-        queue_size=1,
-    )
-
-    if mode == "client":
-        rospy.loginfo(f"urblc bridge connecting to urblc serve at {host}:{port}")
-    try:
-        relay.start()
-    except OSError as err:
-        rospy.logfatal(f"cannot listen on {host}:{port}: {err.strerror or err}")
-        return 1
-    rospy.on_shutdown(relay.stop)
-    if mode == "server":
-        url = f"tcp://{f'[{host}]' if ':' in host else host}:{relay.port}"
-        rospy.loginfo(f"urblc bridge listening on {url}: urblc run --control {url}")
-    rospy.spin()
-    relay.stop()
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
