@@ -1,1 +1,1 @@
-"""URDF + overlay -> ``CompiledVehicle`` (Pinocchio model, field terms, thrusters, allocation)."""
+"""URDF + overlay -> ``CompiledVehicle`` (Pinocchio model, links, thrusters, allocation, models)."""

@@ -1,1 +1,1 @@
-"""Force models, dynamics, the integrator, command sources and recorders."""
+"""What advances the state: dynamics, the integrator, the run loop, command sources."""
