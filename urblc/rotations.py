@@ -1,4 +1,4 @@
-"""Unit quaternions (x, y, z, w): vectors into the body frame, roll, pitch and yaw.
+"""Rotations: unit quaternions (x, y, z, w), roll, pitch and yaw, and the cross matrix.
 
 As every part of urblc uses them (runtime, record, link). Plain numpy; no Pinocchio.
 """
@@ -29,3 +29,8 @@ def quat_to_rpy(quat: np.ndarray) -> np.ndarray:
     pitch = np.arcsin(np.clip(2.0 * (w * y - z * x), -1.0, 1.0))
     yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
     return np.column_stack((roll, pitch, yaw))
+
+
+def skew(r: np.ndarray) -> np.ndarray:
+    """[r]× such that [r]× a = r × a."""
+    return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])

@@ -16,11 +16,9 @@ from typing import Any, cast
 import numpy as np
 
 from urblc.atomic import atomic_write
-from urblc.compile.hydro import LinkField
-from urblc.compile.lumped import LumpedBody
-from urblc.compile.vehicle import CompiledVehicle
+from urblc.compile.vehicle import CompiledVehicle, LumpedBody
 from urblc.errors import ArtifactError
-from urblc.models.base import CompiledModel
+from urblc.models.base import CompiledModel, LinkField
 from urblc.models.propeller.params import ThrusterParams, ThrusterTable
 
 FORMAT = "urblc-artifact"

@@ -2,7 +2,7 @@
 
 Pinocchio already merges the URDF's fixed links into the root body when it loads a URDF,
 and the field's buoyancy and linear drag are already folded into one 6×3 matrix K and one
-6×6 matrix D (``urblc.compile.hydro``; exact, they are linear in e and ν). What is left of
+6×6 matrix D (``urblc.models.field``; exact, they are linear in e and ν). What is left of
 the multibody are the rotors. ``lump`` merges them too: their mass and inertia join the
 body (``pin.buildReducedModel`` locks their joints), and their spin stays a state of its
 own, coupled to the body through the constant mass matrix of the full model,
@@ -22,23 +22,11 @@ the full model's dynamics rewritten, not an approximation: the tests fly both an
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-from urblc.compile.hydro import skew
-
-if TYPE_CHECKING:
-    from urblc.compile.vehicle import CompiledVehicle
-
-
-@dataclass(frozen=True)
-class LumpedBody:
-    """The constant terms of a lumped vehicle (body axes, root origin)."""
-
-    mass_matrix: np.ndarray  # (6+n)×(6+n) M of body and rotor spins
-    gravity: np.ndarray  # 6×3 G: weight wrench at the root = G e (e = world up, body frame)
+from urblc.compile.vehicle import CompiledVehicle, LumpedBody
+from urblc.rotations import skew
 
 
 def gravity_matrix(mass: float, cg: np.ndarray, gravity: float) -> np.ndarray:

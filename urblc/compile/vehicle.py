@@ -14,14 +14,20 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from urblc.compile.hydro import LinkField, centre_of_buoyancy
-from urblc.compile.lumped import LumpedBody
 from urblc.compile.thrusters import Allocation, allocation
-from urblc.models.base import CompileContext, CompiledModel
+from urblc.models.base import CompileContext, CompiledModel, LinkField, centre_of_buoyancy
 from urblc.models.propeller.params import TABLE_ROTOR_INERTIA, ThrusterParams, thruster_params
 
 if TYPE_CHECKING:  # the schema (pydantic models) is not needed to run an artifact
     from urblc.schema.vehicle import LoadedVehicle
+
+
+@dataclass(frozen=True)
+class LumpedBody:
+    """The constant terms of a lumped vehicle (body axes, root origin; ``urblc.compile.lumped``)."""
+
+    mass_matrix: np.ndarray  # (6+n)×(6+n) M of body and rotor spins
+    gravity: np.ndarray  # 6×3 G: weight wrench at the root = G e (e = world up, body frame)
 
 
 @dataclass(frozen=True)

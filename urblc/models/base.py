@@ -26,11 +26,31 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 
 if TYPE_CHECKING:
-    from urblc.compile.hydro import LinkField
     from urblc.compile.urdf import UrdfInfo
     from urblc.schema.base import Frozen
 
 Params = Any  # a model's NamedTuple of numpy arrays (its compiled form)
+
+
+@dataclass(frozen=True)
+class LinkField:
+    """Field terms of one link, resolved in the root frame."""
+
+    name: str
+    mass: float  # [kg]
+    volume: float  # [m³]
+    com: np.ndarray  # [m] centre of mass, root frame
+    cob: np.ndarray  # [m] centre of buoyancy, root frame
+    drag: np.ndarray  # 3×3 ν A in the root frame [N·s/m]: f = −drag · v (A per axis)
+    rotational_drag: float  # k [N·m·s/rad]
+
+
+def centre_of_buoyancy(links: list[LinkField]) -> np.ndarray:
+    """Volume-weighted centre of buoyancy [m] (root frame); zeros if nothing displaces water."""
+    volume = sum(link.volume for link in links)
+    if volume <= 0:
+        return np.zeros(3)
+    return sum((link.volume * link.cob for link in links), np.zeros(3)) / volume
 
 
 @dataclass(frozen=True)

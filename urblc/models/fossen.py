@@ -35,8 +35,8 @@ from typing import Annotated, Any, Literal, NamedTuple
 import numpy as np
 from pydantic import BeforeValidator, Field, field_validator
 
-from urblc.compile.hydro import skew
 from urblc.models.base import CompileContext, ForceModel, ModelSummary, Section, expect_shapes
+from urblc.rotations import skew
 from urblc.schema.base import Frozen, NonNegative, Number, Vec3
 
 FRD_TO_FLU = np.diag([1.0, -1.0, -1.0, 1.0, -1.0, -1.0])

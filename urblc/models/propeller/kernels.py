@@ -22,8 +22,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from urblc.compile.hydro import skew
 from urblc.models.propeller.params import ThrusterParams, esc_voltage, table_thrust
+from urblc.rotations import skew
 
 
 class Propeller(NamedTuple):
