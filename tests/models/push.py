@@ -8,7 +8,7 @@ import numpy as np
 from pydantic import Field
 
 from urblc.models.base import CompileContext, ForceModel, ModelSummary, Section
-from urblc.schema.base import Frozen, Vec3
+from urblc.spec import Frozen, Vec3
 
 
 class Push(Frozen):

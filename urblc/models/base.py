@@ -26,8 +26,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 
 if TYPE_CHECKING:
-    from urblc.compile.urdf import UrdfInfo
-    from urblc.schema.base import Frozen
+    from urblc.spec import Frozen
 
 Params = Any  # a model's NamedTuple of numpy arrays (its compiled form)
 
@@ -61,7 +60,7 @@ class CompileContext:
     # not imported here, since the schema loads the models' sections through the registry
     loaded: Any
     model: Any  # pinocchio.Model with the rotors added
-    info: UrdfInfo  # the URDF as read (collision shapes, link inertials)
+    info: Any  # ``urblc.compile.urdf.UrdfInfo``: the URDF as read (collision shapes, inertials)
     links: list[LinkField]  # each modelled link's mass, volume, centres, drag (root frame)
     mass: float  # [kg] including rotors
     cg: np.ndarray  # [m] centre of gravity, root frame

@@ -13,7 +13,7 @@ import numpy as np
 from pydantic import Field, field_validator
 
 from urblc.models.base import CompileContext, ForceModel, ModelSummary, Section
-from urblc.schema.base import Frozen, Number, Vec3
+from urblc.spec import Frozen, Number, Vec3
 
 
 class CurrentSection(Frozen):

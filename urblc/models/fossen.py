@@ -37,7 +37,7 @@ from pydantic import BeforeValidator, Field, field_validator
 
 from urblc.models.base import CompileContext, ForceModel, ModelSummary, Section, expect_shapes
 from urblc.rotations import skew
-from urblc.schema.base import Frozen, NonNegative, Number, Vec3
+from urblc.spec import Frozen, NonNegative, Number, Vec3
 
 FRD_TO_FLU = np.diag([1.0, -1.0, -1.0, 1.0, -1.0, -1.0])
 AXIS_NAMES = ("x", "y", "z", "roll", "pitch", "yaw")

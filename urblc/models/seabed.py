@@ -34,7 +34,7 @@ import numpy as np
 from pydantic import Field
 
 from urblc.models.base import CompileContext, ForceModel, ModelSummary, Section, expect_shapes
-from urblc.schema.base import Frozen, Positive
+from urblc.spec import Frozen, Positive
 
 SINK = 0.01  # [m] the vehicle, on four points of the bed, sinks this far under its weight in air
 FRICTION = 0.5  # Coulomb coefficient μ (plastic and metal on sand or concrete: 0.3–0.6)

@@ -20,7 +20,7 @@ import numpy as np
 from pydantic import Field
 
 from urblc.models.base import CompileContext, ForceModel, ModelSummary, Section, expect_shapes
-from urblc.schema.base import Frozen, Number
+from urblc.spec import Frozen, Number
 
 
 class SurfaceSection(Frozen):

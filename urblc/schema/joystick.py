@@ -28,7 +28,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BeforeValidator, Field, field_validator, model_validator
 
-from urblc.schema.base import Frozen, NonNegative, Number, Positive
+from urblc.spec import Frozen, NonNegative, Number, Positive
 
 DOFS = ("surge", "sway", "heave", "roll", "pitch", "yaw")
 PAD_PRESETS = ("xbox", "f310-x", "f310-d")

@@ -23,8 +23,8 @@ import numpy as np
 from pydantic import BeforeValidator, Field, model_validator
 
 from urblc.errors import SpecError
-from urblc.schema.base import Frozen, Positive
 from urblc.schema.yamlio import LineMap, load_yaml, validate
+from urblc.spec import Frozen, Positive
 
 AXES = ("surge", "sway", "heave", "roll", "pitch", "yaw")
 

@@ -16,10 +16,10 @@ from pydantic import BeforeValidator, Field, model_validator
 from urblc.errors import SpecError
 from urblc.models import registered
 from urblc.models.propeller.schema import Thruster
-from urblc.schema.base import Frozen, NonNegative, Positive, Vec3, _three_numbers
 from urblc.schema.joystick import JoystickSpec
 from urblc.schema.presets import apply_preset
 from urblc.schema.yamlio import KeyPath, LineMap, load_yaml, validate
+from urblc.spec import Frozen, NonNegative, Positive, Vec3, _three_numbers
 
 
 def _area(value: Any) -> Any:

@@ -11,7 +11,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BeforeValidator, Field, field_validator, model_validator
 
-from urblc.schema.base import Frozen, NonNegative, Number, Positive, Vec3
+from urblc.spec import Frozen, NonNegative, Number, Positive, Vec3
 
 
 def _plus_minus_one(value: Any) -> Any:

@@ -1,4 +1,8 @@
-"""The base of every schema object, and the number types the schemas share."""
+"""The base of every schema object, and the number types the schemas share.
+
+Below both ``urblc.schema`` (the overlay and profile formats) and ``urblc.models`` (whose
+modules declare their own keys with these), so neither imports the other back.
+"""
 
 from typing import Annotated, Any
 
