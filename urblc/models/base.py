@@ -96,9 +96,10 @@ class ForceModel:
 
     The wrench a model adds at the root (body axes) is ``K e − D ν_r`` from its constant
     ``buoyancy`` (6×3) and ``damping`` (6×6) matrices, which the stepper folds into one
-    linear operator and treats implicitly, plus what ``wrench`` writes. ``jacobian`` adds
-    ∂(that wrench)/∂ν to a 6×6 array where it is stiff and state-dependent (the
-    integrator's W). ``flow`` gives the water velocity the model adds in the world frame.
+    linear operator and treats implicitly, plus what ``wrench`` writes. ``jacobian`` writes
+    ∂(that wrench)/∂ν into a 6×6 array where it is stiff and state-dependent (the
+    integrator's W adds it to −D). ``flow`` gives the water velocity the model adds in the
+    world frame.
     """
 
     name: str
@@ -115,7 +116,8 @@ class ForceModel:
     added_mass: Callable[[Params], np.ndarray] | None = None
     # wrench(p, q, nu, rel, up, flow, out) -> bool: fills out (6,), False where it is zero
     wrench: Callable[..., bool] | None = None
-    # jacobian(p, q, nu, rel, up, out) -> bool: adds ∂wrench/∂ν to out (6×6), False if none
+    # jacobian(p, q, nu, rel, up, out) -> bool: writes ∂wrench/∂ν into out (6×6) where it
+    # is stiff and state-dependent; False (out untouched) where it contributes nothing
     jacobian: Callable[..., bool] | None = None
     # flow(p, t) -> (3,) or (len(t), 3): the water's velocity in the world frame [m/s]
     flow: Callable[[Params, Any], np.ndarray] | None = None

@@ -248,12 +248,12 @@ def wrench(p: Params, q, nu, rel, up, flow, out: np.ndarray) -> bool:
 
 
 def jacobian(p: Params, q, nu, rel, up, out: np.ndarray) -> bool:
-    """Adds ∂/∂ν of the quadratic damping, −Hᵀ diag(2 d_q |H ν_r|) H, to ``out``."""
+    """∂/∂ν of the quadratic damping, −Hᵀ diag(2 d_q |H ν_r|) H, into ``out``."""
     if not p.switches[1]:
         return False
     H = p.twist_at_point
     at_point = H @ rel
-    out += -(H.T * (2.0 * p.quadratic_damping * np.abs(at_point))) @ H
+    out[:] = -(H.T * (2.0 * p.quadratic_damping * np.abs(at_point))) @ H
     return True
 
 

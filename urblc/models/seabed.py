@@ -131,8 +131,6 @@ def depths(p: Params, height: float, up: np.ndarray) -> np.ndarray:
 
 def _contact(p: Params, height: float, up: np.ndarray, nu: np.ndarray):
     """Touching points, their forces and the bed's 6×6 damping terms; None off the floor."""
-    if height - float(p.reach) >= float(p.level):
-        return None
     depth = depths(p, height, up)
     touch = depth > 0.0
     if not touch.any():
@@ -151,7 +149,10 @@ def _contact(p: Params, height: float, up: np.ndarray, nu: np.ndarray):
 
 def wrench(p: Params, q, nu, rel, up, flow, out: np.ndarray) -> bool:
     """The bed's wrench at the root (body axes); ``nu`` over ground (the floor stays put)."""
-    contact = _contact(p, float(q[2]), up, nu)
+    height = float(q[2])
+    if height - float(p.reach) >= float(p.level):  # out of the floor's reach: nothing
+        return False
+    contact = _contact(p, height, up, nu)
     if contact is None:
         return False
     point, force = contact[0], contact[1]
@@ -161,8 +162,11 @@ def wrench(p: Params, q, nu, rel, up, flow, out: np.ndarray) -> bool:
 
 
 def jacobian(p: Params, q, nu, rel, up, out: np.ndarray) -> bool:
-    """Adds ∂(wrench)/∂ν ≈ −Σ Hᵀ C H of the touching points to ``out``."""
-    contact = _contact(p, float(q[2]), up, nu)
+    """∂(wrench)/∂ν ≈ −Σ Hᵀ C H of the touching points, into ``out``; False off the floor."""
+    height = float(q[2])
+    if height - float(p.reach) >= float(p.level):
+        return False
+    contact = _contact(p, height, up, nu)
     if contact is None:
         return False
     point, _, normal, damping, slip = contact
@@ -176,7 +180,7 @@ def jacobian(p: Params, q, nu, rel, up, out: np.ndarray) -> bool:
     H[:, 0, 4], H[:, 0, 5] = z, -y  # −[p]×
     H[:, 1, 3], H[:, 1, 5] = -z, x
     H[:, 2, 3], H[:, 2, 4] = y, -x
-    out -= np.einsum("kai,kab,kbj->ij", H, C, H)
+    np.negative(np.einsum("kai,kab,kbj->ij", H, C, H), out=out)
     return True
 
 

@@ -36,12 +36,14 @@ class System:
         self.data = self.model.createData()
         self.models = vehicle.models
         self.flow = water_velocity(self.models, 0.0)  # [m/s] the water's velocity, world
+        self.flowing = bool(self.flow.any())
         self.time_varying = time_varying(self.models)
         # the constant linear part: wrench −D ν_r + K e (all links submerged)
         self.damping, self.buoyancy = linear_terms(self.models)
         self.wrenches = [(m.model.wrench, m.params) for m in self.models if m.model.wrench]
         self.jacobians = [(m.model.jacobian, m.params) for m in self.models if m.model.jacobian]
         self.scratch = np.zeros(6)
+        self.jacobian_part = np.zeros((6, 6))
         self.prop = kernels.propeller(
             vehicle.thrusters, vehicle.thruster_axes, vehicle.thruster_positions
         )
@@ -102,6 +104,7 @@ class System:
     def set_time(self, t: float) -> None:
         """Sample time-dependent inputs (the current) for the interval starting at t [s]."""
         self.flow = water_velocity(self.models, t)
+        self.flowing = bool(self.flow.any())
 
     def relative_twist(self, q: np.ndarray, nu: np.ndarray) -> np.ndarray:
         """Body twist relative to the water (the current only moves the linear part)."""
@@ -179,23 +182,35 @@ class System:
         out[7:] = q[7:] + dq[6:]
         return out
 
-    def body_jacobian_at(self, q: np.ndarray, nu: np.ndarray) -> np.ndarray | None:
+    def body_jacobian_at(
+        self,
+        q: np.ndarray,
+        nu: np.ndarray,
+        up: np.ndarray | None = None,
+        flow: np.ndarray | None = None,
+    ) -> np.ndarray | None:
         """∂ν̇/∂ν of the damping at this state; None where it is the constant one.
 
         The constant part, plus what the models' Jacobians add where they act (Fossen's
-        quadratic damping, the sea floor's damper and friction).
+        quadratic damping, the sea floor's damper and friction). ``up`` and ``flow`` (world
+        up and the water's velocity, body frame) if the caller has them at hand.
         """
         if not self.jacobians:
             return None
-        jacobian = -self.damping
-        up = self.up_in_body(q)
-        rel = self.relative_twist(q, nu)
-        active = False
+        up = self.up_in_body(q) if up is None else up
+        rel = nu
+        if flow is not None or self.flowing:  # the twist relative to the water
+            rel = nu.copy()
+            rel[:3] -= self.flow_in_body(q) if flow is None else flow
+        jacobian = None
+        part = self.jacobian_part
         # summed last model first: the order of the release before the registry (Fossen's
         # term before the floor's), so that outputs stayed byte-identical across it
         for kernel, params in reversed(self.jacobians):
-            active = kernel(params, q, nu, rel, up, jacobian) or active
-        if not active:
+            if kernel(params, q, nu, rel, up, part):
+                jacobian = -self.damping if jacobian is None else jacobian
+                jacobian += part
+        if jacobian is None:
             return None
         return np.linalg.solve(self.body_mass, jacobian)
 

@@ -197,8 +197,10 @@ class Stepper:
             up = z[ny : ny + 3]
             flow = z[ny + 3 : ny + 6]
             nu = y[:6]
-            rel = nu.copy()
-            rel[:3] -= flow
+            rel = nu
+            if self.has_current:  # the twist relative to the water
+                rel = nu.copy()
+                rel[:3] -= flow
             out = self.out
             for kernel, params in self.wrenches:
                 if kernel(params, q, nu, rel, up, flow, out):
@@ -229,7 +231,9 @@ class Stepper:
         target = kernels.target(p, u)
         f0, va, slip = self.rhs(q, y, target)
         if self.stiff:  # quadratic damping, the sea floor: W's body block at this state
-            jacobian = self.system.body_jacobian_at(q, y[:6])
+            z, ny = self.z, self.ny  # up and flow at q, from f0 = rhs(q, ...)
+            flow = z[ny + 3 : ny + 6] if self.has_current else None
+            jacobian = self.system.body_jacobian_at(q, y[:6], z[ny : ny + 3], flow)
             if jacobian is not None:
                 winv = np.linalg.inv(np.eye(6) - GAMMA * h * jacobian)
         # per-thruster 2×2 blocks of W⁻¹ and the coupling of ω to ν
