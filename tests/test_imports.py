@@ -19,3 +19,24 @@ def test_run_from_artifact_imports_no_urdf_tools(bluerov2, tmp_path):
     assert "pinocchio" in imported
     for heavy in ("yourdfpy", "trimesh", "scipy", "matplotlib", "rosbags"):
         assert heavy not in imported, f"{heavy} imported by a run from an artifact"
+
+
+def test_loading_and_flying_an_artifact_needs_no_schema(bluerov2_fossen, tmp_path):
+    """The force models keep their keys' pydantic models behind a function: an artifact
+    loads and flies (every model of the bundled Fossen variant) without pydantic or YAML."""
+    artifact = tmp_path / "f.urblc"
+    save(bluerov2_fossen, artifact)
+    code = (
+        "import sys, numpy as np\n"
+        "from urblc.compile.artifact import load\n"
+        "from urblc.runtime.commands import ConstantSource\n"
+        "from urblc.runtime.simulate import simulate\n"
+        f"v = load({str(artifact)!r})\n"
+        "assert [m.name for m in v.models] == ['field', 'surface', 'seabed', 'fossen']\n"
+        "simulate(v, ConstantSource(np.full(6, 0.2)), 1.0)\n"
+        "print(sorted(m for m in ('pydantic', 'yaml') if m in sys.modules))\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True
+    )
+    assert proc.stdout.strip() == "[]", proc.stdout

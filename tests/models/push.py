@@ -2,26 +2,36 @@
 
 from __future__ import annotations
 
-from typing import Any, NamedTuple
+import functools
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
-from pydantic import Field
 
 from urblc.models.base import CompileContext, ForceModel, ModelSummary, Section
-from urblc.spec import Frozen, Vec3
+
+if TYPE_CHECKING:
+    from urblc.spec import Frozen
 
 
-class Push(Frozen):
-    """A constant wrench on the vehicle, in body axes, at the root origin."""
+@functools.cache
+def keys() -> type[Frozen]:
+    """Its keys, as a pydantic model built on first use (running an artifact needs none)."""
+    from pydantic import Field
 
-    force: Vec3 = Field((0.0, 0.0, 0.0), description="force, body axes [N]")
-    torque: Vec3 = Field((0.0, 0.0, 0.0), description="torque, body axes [N·m]")
+    from urblc.spec import Frozen, Vec3
 
+    class Push(Frozen):
+        """A constant wrench on the vehicle, in body axes, at the root origin."""
 
-class PushSection(Frozen):
-    """The push (a top-level key of the overlay)."""
+        force: Vec3 = Field((0.0, 0.0, 0.0), description="force, body axes [N]")
+        torque: Vec3 = Field((0.0, 0.0, 0.0), description="torque, body axes [N·m]")
 
-    push: Push | None = Field(None, description="a constant body-frame wrench; null: none")
+    class PushSection(Frozen):
+        """The push (a top-level key of the overlay)."""
+
+        push: Push | None = Field(None, description="a constant body-frame wrench; null: none")
+
+    return PushSection
 
 
 class Params(NamedTuple):
@@ -54,7 +64,7 @@ MODEL = ForceModel(
     name="push",
     params=Params,
     compile=compile_push,
-    section=Section((), PushSection),
+    section=Section((), keys),
     summary=summary,
     wrench=wrench,
 )

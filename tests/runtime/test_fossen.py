@@ -12,16 +12,17 @@ from builders import box_inertia, joint_xml, link_xml, write_vehicle
 from urblc.compile.vehicle import compile_path
 from urblc.models.fossen import (
     FRD_TO_FLU,
-    Fossen,
     coriolis,
     fossen_terms,
     quadratic_wrench,
+    spec_class,
     twist_transform,
 )
 from urblc.runtime.dynamics import System
 from urblc.runtime.integrator import Stepper
 
 RHO, G = 1000.0, 9.81
+Fossen = spec_class()  # the pydantic model of the overlay's fossen table
 
 
 def random_spd(rng: np.random.Generator) -> np.ndarray:

@@ -83,7 +83,9 @@ class Section(NamedTuple):
     """Where a model's keys sit in the overlay and the pydantic model that checks them."""
 
     where: tuple[str, ...]  # the mapping holding its keys: () the top level, ("water",)
-    schema: type[Frozen]  # its keys there (fields of a frozen pydantic model)
+    # its keys there: a function giving the frozen pydantic model whose fields they are
+    # (called when an overlay is read, so that running an artifact needs no pydantic)
+    schema: Callable[[], type[Frozen]]
 
 
 @dataclass(frozen=True)

@@ -6,37 +6,48 @@ supplies the water's velocity in the world (the others read it as ``flow``/``rel
 
 from __future__ import annotations
 
+import functools
 import itertools
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
-from pydantic import Field, field_validator
 
 from urblc.models.base import CompileContext, ForceModel, ModelSummary, Section
-from urblc.spec import Frozen, Number, Vec3
+
+if TYPE_CHECKING:
+    from urblc.spec import Frozen
 
 
-class CurrentSection(Frozen):
-    """The water current (a key of `water`)."""
+@functools.cache
+def keys() -> type[Frozen]:
+    """Its keys: a pydantic model, built when an overlay is read (artifacts run without)."""
+    from pydantic import Field, field_validator
 
-    current: Vec3 | list[tuple[Number, Number, Number, Number]] = Field(
-        (0.0, 0.0, 0.0),
-        description="uniform water velocity in the world (ENU) [m/s]: [vx, vy, vz], or a "
-        "time series of rows [t, vx, vy, vz] ([s], [m/s]; linear between rows, held before "
-        "the first and after the last, sampled once per control period); drag and "
-        "propellers see the vehicle's velocity relative to it",
-    )
+    from urblc.spec import Frozen, Number, Vec3
 
-    @field_validator("current")
-    @classmethod
-    def _times_increase(cls, current: Any) -> Any:
-        if isinstance(current, list):
-            if not current:
-                raise ValueError("a current time series needs at least one [t, vx, vy, vz] row")
-            times = [row[0] for row in current]
-            if any(b <= a for a, b in itertools.pairwise(times)):
-                raise ValueError("the times of a current time series must increase")
-        return current
+    class CurrentSection(Frozen):
+        """The water current (a key of `water`)."""
+
+        current: Vec3 | list[tuple[Number, Number, Number, Number]] = Field(
+            (0.0, 0.0, 0.0),
+            description="uniform water velocity in the world (ENU) [m/s]: [vx, vy, vz], or a "
+            "time series of rows [t, vx, vy, vz] ([s], [m/s]; linear between rows, held before "
+            "the first and after the last, sampled once per control period); drag and "
+            "propellers see the vehicle's velocity relative to it",
+        )
+
+        @field_validator("current")
+        @classmethod
+        def _times_increase(cls, current: Any) -> Any:
+            if isinstance(current, list):
+                if not current:
+                    raise ValueError("a current time series needs at least one [t, vx, vy, vz] row")
+                times = [row[0] for row in current]
+                if any(b <= a for a, b in itertools.pairwise(times)):
+                    raise ValueError("the times of a current time series must increase")
+            return current
+
+    return CurrentSection
 
 
 class Params(NamedTuple):
@@ -87,7 +98,7 @@ MODEL = ForceModel(
     name="current",
     params=Params,
     compile=compile_current,
-    section=Section(("water",), CurrentSection),
+    section=Section(("water",), keys),
     summary=summary,
     check=check,
     flow=flow,

@@ -30,14 +30,16 @@ starboard, z down: Fossen's and SNAME's) and our FLU axes differ by T = diag(1, 
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal, NamedTuple
+import functools
+from typing import TYPE_CHECKING, Annotated, Any, Literal, NamedTuple
 
 import numpy as np
-from pydantic import BeforeValidator, Field, field_validator
 
 from urblc.models.base import CompileContext, ForceModel, ModelSummary, Section, expect_shapes
 from urblc.rotations import skew
-from urblc.spec import Frozen, NonNegative, Number, Vec3
+
+if TYPE_CHECKING:
+    from urblc.spec import Frozen
 
 FRD_TO_FLU = np.diag([1.0, -1.0, -1.0, 1.0, -1.0, -1.0])
 AXIS_NAMES = ("x", "y", "z", "roll", "pitch", "yaw")
@@ -60,10 +62,6 @@ def _six_or_matrix(value: Any) -> Any:
     raise ValueError("expected 6 numbers (the diagonal) or a 6×6 matrix (6 rows of 6 numbers)")
 
 
-Matrix6 = Annotated[tuple[tuple[Number, ...], ...], BeforeValidator(_six_or_matrix)]
-Six = tuple[NonNegative, NonNegative, NonNegative, NonNegative, NonNegative, NonNegative]
-
-
 def _symmetric(name: str, m: tuple[tuple[float, ...], ...]) -> None:
     for i in range(6):
         for j in range(i + 1, 6):
@@ -79,81 +77,106 @@ def _lowest_eigenvalue(m: tuple[tuple[float, ...], ...]) -> float:
     return float(np.linalg.eigvalsh(0.5 * (a + a.T)).min())
 
 
-class Fossen(Frozen):
-    """Fossen's rigid-body hydrodynamics (Fossen 2011, ch. 6): M_A ν̇_r + C_A(ν_r) ν_r + D(ν_r) ν_r.
+@functools.cache
+def _schemas() -> tuple[type[Frozen], type[Frozen]]:
+    """The ``fossen`` table and the top-level key holding it (pydantic models).
 
-    ν_r = [u v w p q r] relative to the water, at ``point``. Matrices are the positive
-    ones of the equation (M_A = −diag(X_u̇, …) in SNAME notation; damping likewise),
-    in the frame named by ``frame``. Buoyancy and weight stay with the links (field).
+    Built when an overlay is read: an artifact runs without pydantic.
     """
+    from pydantic import BeforeValidator, Field, field_validator
 
-    frame: Literal["flu", "frd"] = Field(
-        "flu",
-        description="axes the matrices are written in: flu (x forward, y left, z up: "
-        "ours) or frd (x forward, y starboard, z down: Fossen's/SNAME's, converted on build)",
-    )
-    point: Vec3 = Field(
-        (0.0, 0.0, 0.0),
-        description="where the coefficients are taken (e.g. the centre of gravity), in the "
-        "root link frame [m]",
-    )
-    added_mass: Matrix6 = Field(
-        ((0.0,) * 6,) * 6,
-        description="added mass M_A: 6 numbers (diagonal) or 6×6 [kg, kg·m, kg·m²]; "
-        "symmetric, positive semi-definite",
-    )
-    linear_damping: Matrix6 = Field(
-        ((0.0,) * 6,) * 6,
-        description="linear damping D_l: 6 numbers (diagonal) or 6×6 [N·s/m, N·s, N·m·s/rad]; "
-        "wrench −D_l ν_r, must dissipate (symmetric part positive semi-definite)",
-    )
-    coriolis: bool = Field(
-        True,
-        description="include the added-mass Coriolis and centripetal term C_A(ν_r) ν_r (its "
-        "Munk moment turns a body broadside to the flow); false: neglected",
-    )
-    quadratic_damping: Six = Field(
-        (0.0,) * 6,
-        description="quadratic damping per axis, ≥ 0 [N·s²/m², N·m·s²/rad²]: wrench "
-        "component −d_i |ν_i| ν_i",
-    )
+    from urblc.spec import Frozen, NonNegative, Number, Vec3
 
-    @field_validator("added_mass")
-    @classmethod
-    def _spd_mass(cls, m: Any) -> Any:
-        _symmetric("added_mass", m)
-        low = _lowest_eigenvalue(m)
-        if low < -1e-9:
-            raise ValueError(
-                f"added_mass must be positive semi-definite; it has eigenvalue {low:g}"
-            )
-        return m
+    Matrix6 = Annotated[tuple[tuple[Number, ...], ...], BeforeValidator(_six_or_matrix)]
+    Six = tuple[NonNegative, NonNegative, NonNegative, NonNegative, NonNegative, NonNegative]
 
-    @field_validator("linear_damping")
-    @classmethod
-    def _dissipative(cls, m: Any) -> Any:
-        for i in range(6):
-            if m[i][i] < 0:
+    class Fossen(Frozen):
+        """Fossen's hydrodynamics (Fossen 2011, ch. 6): M_A ν̇_r + C_A(ν_r) ν_r + D(ν_r) ν_r.
+
+        ν_r = [u v w p q r] relative to the water, at ``point``. Matrices are the positive
+        ones of the equation (M_A = −diag(X_u̇, …) in SNAME notation; damping likewise),
+        in the frame named by ``frame``. Buoyancy and weight stay with the links (field).
+        """
+
+        frame: Literal["flu", "frd"] = Field(
+            "flu",
+            description="axes the matrices are written in: flu (x forward, y left, z up: "
+            "ours) or frd (x forward, y starboard, z down: Fossen's/SNAME's, converted on build)",
+        )
+        point: Vec3 = Field(
+            (0.0, 0.0, 0.0),
+            description="where the coefficients are taken (e.g. the centre of gravity), in the "
+            "root link frame [m]",
+        )
+        added_mass: Matrix6 = Field(
+            ((0.0,) * 6,) * 6,
+            description="added mass M_A: 6 numbers (diagonal) or 6×6 [kg, kg·m, kg·m²]; "
+            "symmetric, positive semi-definite",
+        )
+        linear_damping: Matrix6 = Field(
+            ((0.0,) * 6,) * 6,
+            description="linear damping D_l: 6 numbers (diagonal) or 6×6 [N·s/m, N·s, N·m·s/rad]; "
+            "wrench −D_l ν_r, must dissipate (symmetric part positive semi-definite)",
+        )
+        coriolis: bool = Field(
+            True,
+            description="include the added-mass Coriolis and centripetal term C_A(ν_r) ν_r (its "
+            "Munk moment turns a body broadside to the flow); false: neglected",
+        )
+        quadratic_damping: Six = Field(
+            (0.0,) * 6,
+            description="quadratic damping per axis, ≥ 0 [N·s²/m², N·m·s²/rad²]: wrench "
+            "component −d_i |ν_i| ν_i",
+        )
+
+        @field_validator("added_mass")
+        @classmethod
+        def _spd_mass(cls, m: Any) -> Any:
+            _symmetric("added_mass", m)
+            low = _lowest_eigenvalue(m)
+            if low < -1e-9:
                 raise ValueError(
-                    f"negative linear damping {m[i][i]:g} on {AXIS_NAMES[i]}: damping must "
-                    "take energy out (give the magnitude, not SNAME's negative X_u)"
+                    f"added_mass must be positive semi-definite; it has eigenvalue {low:g}"
                 )
-        low = _lowest_eigenvalue(m)
-        if low < -1e-9:
-            raise ValueError(
-                f"linear_damping would add energy: its symmetric part has eigenvalue {low:g} < 0"
-            )
-        return m
+            return m
+
+        @field_validator("linear_damping")
+        @classmethod
+        def _dissipative(cls, m: Any) -> Any:
+            for i in range(6):
+                if m[i][i] < 0:
+                    raise ValueError(
+                        f"negative linear damping {m[i][i]:g} on {AXIS_NAMES[i]}: damping must "
+                        "take energy out (give the magnitude, not SNAME's negative X_u)"
+                    )
+            low = _lowest_eigenvalue(m)
+            if low < -1e-9:
+                raise ValueError(
+                    "linear_damping would add energy: its symmetric part has eigenvalue "
+                    f"{low:g} < 0"
+                )
+            return m
+
+    class FossenSection(Frozen):
+        """Fossen's terms (a top-level key)."""
+
+        fossen: Fossen | None = Field(
+            None,
+            description="Fossen's added mass, Coriolis and damping on the root body (see "
+            "`fossen`); null: the paper's field drag only",
+        )
+
+    return Fossen, FossenSection
 
 
-class FossenSection(Frozen):
-    """Fossen's terms (a top-level key)."""
+def spec_class() -> type[Frozen]:
+    """The pydantic model of the ``fossen`` table (``fossen_terms`` reads one)."""
+    return _schemas()[0]
 
-    fossen: Fossen | None = Field(
-        None,
-        description="Fossen's added mass, Coriolis and damping on the root body (see `fossen`); "
-        "null: the paper's field drag only",
-    )
+
+def keys() -> type[Frozen]:
+    """Its keys: the top-level ``fossen``."""
+    return _schemas()[1]
 
 
 # --- compile -----------------------------------------------------------------------------
@@ -198,7 +221,7 @@ def terms(
     )
 
 
-def fossen_terms(spec: Fossen) -> Params:
+def fossen_terms(spec: Any) -> Params:
     """Resolve the overlay's ``fossen`` section onto the root."""
     T = FRD_TO_FLU if spec.frame == "frd" else np.eye(6)
     H = twist_transform(np.array(spec.point))
@@ -292,7 +315,7 @@ MODEL = ForceModel(
     name="fossen",
     params=Params,
     compile=compile_fossen,
-    section=Section((), FossenSection),
+    section=Section((), keys),
     summary=summary,
     check=check,
     damping=lambda p: p.linear_damping,

@@ -27,14 +27,16 @@ semi-definite everywhere.
 
 from __future__ import annotations
 
+import functools
 import itertools
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
-from pydantic import Field
 
 from urblc.models.base import CompileContext, ForceModel, ModelSummary, Section, expect_shapes
-from urblc.spec import Frozen, Positive
+
+if TYPE_CHECKING:
+    from urblc.spec import Frozen
 
 SINK = 0.01  # [m] the vehicle, on four points of the bed, sinks this far under its weight in air
 FRICTION = 0.5  # Coulomb coefficient μ (plastic and metal on sand or concrete: 0.3–0.6)
@@ -42,15 +44,24 @@ SLIP = 1e-3  # [m/s] slip speed v_s of the regularised friction
 ENGAGE = SINK / 10  # [m] depth d_c over which the damper engages
 
 
-class SeabedSection(Frozen):
-    """The sea floor (a key of `water`)."""
+@functools.cache
+def keys() -> type[Frozen]:
+    """Its keys: a pydantic model, built when an overlay is read (artifacts run without)."""
+    from pydantic import Field
 
-    depth: Positive | None = Field(
-        None,
-        description="depth of the water under the surface [m]: the sea floor is at height "
-        "surface − depth, and the vehicle rests on it where its collision shapes reach it "
-        "(a stiff bed with friction); null: no floor",
-    )
+    from urblc.spec import Frozen, Positive
+
+    class SeabedSection(Frozen):
+        """The sea floor (a key of `water`)."""
+
+        depth: Positive | None = Field(
+            None,
+            description="depth of the water under the surface [m]: the sea floor is at height "
+            "surface − depth, and the vehicle rests on it where its collision shapes reach it "
+            "(a stiff bed with friction); null: no floor",
+        )
+
+    return SeabedSection
 
 
 class Params(NamedTuple):
@@ -207,7 +218,7 @@ MODEL = ForceModel(
     name="seabed",
     params=Params,
     compile=compile_seabed,
-    section=Section(("water",), SeabedSection),
+    section=Section(("water",), keys),
     validate=validate,
     summary=summary,
     check=check,

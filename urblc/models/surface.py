@@ -14,23 +14,34 @@ vehicle is out of the surface's reach (every link's cube under water).
 
 from __future__ import annotations
 
-from typing import Any, NamedTuple
+import functools
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
-from pydantic import Field
 
 from urblc.models.base import CompileContext, ForceModel, ModelSummary, Section, expect_shapes
-from urblc.spec import Frozen, Number
+
+if TYPE_CHECKING:
+    from urblc.spec import Frozen
 
 
-class SurfaceSection(Frozen):
-    """The free surface (a key of `water`)."""
+@functools.cache
+def keys() -> type[Frozen]:
+    """Its keys: a pydantic model, built when an overlay is read (artifacts run without)."""
+    from pydantic import Field
 
-    surface: Number | None = Field(
-        None,
-        description="height z of the free surface in the world [m]; buoyancy scales with "
-        "each link's submerged fraction; null: deep water, always fully submerged",
-    )
+    from urblc.spec import Frozen, Number
+
+    class SurfaceSection(Frozen):
+        """The free surface (a key of `water`)."""
+
+        surface: Number | None = Field(
+            None,
+            description="height z of the free surface in the world [m]; buoyancy scales with "
+            "each link's submerged fraction; null: deep water, always fully submerged",
+        )
+
+    return SurfaceSection
 
 
 class Params(NamedTuple):
@@ -110,7 +121,7 @@ MODEL = ForceModel(
     name="surface",
     params=Params,
     compile=compile_surface,
-    section=Section(("water",), SurfaceSection),
+    section=Section(("water",), keys),
     summary=summary,
     check=check,
     wrench=wrench,

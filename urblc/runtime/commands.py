@@ -7,12 +7,14 @@ joysticks and controllers share one path.
 
 from __future__ import annotations
 
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
 from urblc.compile.vehicle import CompiledVehicle
-from urblc.schema.profile import LoadedProfile
+
+if TYPE_CHECKING:  # a profile is read by the schema; flying one needs no pydantic
+    from urblc.schema.profile import LoadedProfile
 
 
 class CommandSource(Protocol):

@@ -13,7 +13,7 @@ from pydantic import BaseModel
 from pydantic_core import PydanticUndefined
 
 from urblc.models import registered
-from urblc.models.fossen import Fossen
+from urblc.models.fossen import spec_class
 from urblc.models.propeller.schema import Motor, Propeller, Rotor, Supply, Thruster
 from urblc.schema.profile import Demand, ProfileSpec, Segment
 from urblc.schema.vehicle import InitialPose, LinkHydro, Simulation, VehicleSpec, Water
@@ -26,7 +26,7 @@ def _model_sections() -> list[tuple[str, type[BaseModel]]]:
         if model.section is not None:
             where = ".".join(model.section.where) or "top level"
             title = f"`{where}`" if model.section.where else where
-            out.append((f"{title}: keys of the `{model.name}` force model", model.section.schema))
+            out.append((f"{title}: keys of the `{model.name}` force model", model.section.schema()))
     return out
 
 
@@ -40,7 +40,7 @@ SECTIONS: list[tuple[str, type[BaseModel]]] = [
     ("`thrusters.<name>.propeller`", Propeller),
     ("`thrusters.<name>.rotor`", Rotor),
     ("`thrusters.<name>.supply`", Supply),
-    ("`fossen`", Fossen),
+    ("`fossen`", spec_class()),
     ("`simulation`", Simulation),
     ("`initial`", InitialPose),
     ("top level of a profile", ProfileSpec),
@@ -58,7 +58,7 @@ def _type_name(annotation: Any) -> str:
         ("Annotated[", ""),
     ):
         text = text.replace(old, new)
-    text = re.sub(r"urblc(\.[a-z_]+)+\.", "", text)  # the module a type is defined in
+    text = re.sub(r"urblc(\.[a-z_]+)+\.(<locals>\.)?", "", text)  # where a type is defined
     if "tuple[float, float, float]" in text:
         return "[x, y, z]"
     if "Literal[1, -1]" in text:

@@ -200,7 +200,7 @@ def load_vehicle(path: Path | str) -> LoadedVehicle:
         if model.section is not None:
             where = model.section.where
             models[model.name] = validate(
-                model.section.schema, sections.get(model.name, {}), lines, where
+                model.section.schema(), sections.get(model.name, {}), lines, where
             )
     sim = spec.simulation
     ratio = sim.output_period / sim.control_period
@@ -223,7 +223,7 @@ def _section_keys() -> dict[KeyPath, tuple[set[str], list[str]]]:
     for model in registered():
         if model.section is not None:
             keys, names = out.setdefault(model.section.where, (set(), []))
-            keys.update(model.section.schema.model_fields)
+            keys.update(model.section.schema().model_fields)
             names.append(model.name)
     return out
 
@@ -239,7 +239,7 @@ def _take_sections(data: dict) -> dict[str, dict]:
             holder = holder.get(part) if isinstance(holder, dict) else None
         mine = out.setdefault(model.name, {})
         if isinstance(holder, dict):
-            for key in model.section.schema.model_fields:
+            for key in model.section.schema().model_fields:
                 if key in holder:
                     mine[key] = holder.pop(key)
     return out
