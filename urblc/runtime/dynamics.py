@@ -1,4 +1,4 @@
-"""The vehicle's equations of motion: Pinocchio's ABA with field and propeller forces.
+"""The vehicle's equations of motion: Pinocchio's ABA with the force models and thrusters.
 
 Generalised coordinates are Pinocchio's: q = [position, quaternion (x y z w), rotor
 angles], v = [body twist ν (linear, angular; Fossen's [u v w p q r]), rotor speeds ω].

@@ -16,11 +16,11 @@ Why this method: with URBL's rotor (1e-6 kg·m²) the rotor/motor time constants
 micro- to milliseconds, a thousand times shorter than the step a vehicle needs (1e-2 s);
 explicit methods would need microsecond steps, and a fully implicit solver would need
 Newton iterations through the multibody. Here J̃ holds only the stiff parts — the body's
-linear damping (constant; with Fossen's quadratic damping, evaluated each step), and per
-thruster the rotor speed / motor current 2×2 block with its exact couplings to the body
-twist (through the axial speed) and to the lagged supply voltage, and the command lag
-itself — so W⁻¹ is block triangular and cheap, and each
-step costs two ABA calls. Every coupling *into* a stiff row is exact: that is what keeps
+linear damping (constant, plus where a force model's Jacobian acts, e.g. Fossen's
+quadratic damping or the sea floor, evaluated each step), and per thruster the rotor
+speed / motor current 2×2 block with its exact couplings to the body twist (through the
+axial speed) and to the lagged supply voltage, and the command lag itself — so W⁻¹ is
+block triangular and cheap, and each step costs two ABA calls. Every coupling *into* a stiff row is exact: that is what keeps
 second order when those rows are stiff (algebraic in the limit). (Advancing the linear
 command lag exactly instead, and feeding it to the motor rows as a known input through
 f_t, was tried and is worse: the stiff current then lags its input by O(h²) per step, an
@@ -46,8 +46,9 @@ class Stepper:
     """Rosenbrock-W steps of size h for one system, with its fused operators and work arrays.
 
     The derivative is evaluated as one matrix product for everything linear in
-    z = [ν, ω, i, V, e] (field drag and buoyancy, motor equations, the axial speeds and
-    the propeller slip k_r s − v_a) plus the two bilinear propeller terms, then ABA.
+    z = [ν, ω, i, V, e] (the models' constant damping and buoyancy, motor equations, the
+    axial speeds and the propeller slip k_r s − v_a) plus the two bilinear propeller terms
+    and the models' nonlinear wrenches, then ABA.
     ``tests/runtime/test_integrator.py`` checks it against ``System.rhs``.
     """
 
@@ -230,7 +231,7 @@ class Stepper:
         p = self.prop
         target = kernels.target(p, u)
         f0, va, slip = self.rhs(q, y, target)
-        if self.stiff:  # quadratic damping, the sea floor: W's body block at this state
+        if self.stiff:  # a model's Jacobian may act here: W's body block at this state
             z, ny = self.z, self.ny  # up and flow at q, from f0 = rhs(q, ...)
             flow = z[ny + 3 : ny + 6] if self.has_current else None
             jacobian = self.system.body_jacobian_at(q, y[:6], z[ny : ny + 3], flow)
