@@ -20,11 +20,12 @@ linear damping (constant, plus where a force model's Jacobian acts, e.g. Fossen'
 quadratic damping or the sea floor, evaluated each step), and per thruster the rotor
 speed / motor current 2×2 block with its exact couplings to the body twist (through the
 axial speed) and to the lagged supply voltage, and the command lag itself — so W⁻¹ is
-block triangular and cheap, and each step costs two ABA calls. Every coupling *into* a stiff row is exact: that is what keeps
-second order when those rows are stiff (algebraic in the limit). (Advancing the linear
-command lag exactly instead, and feeding it to the motor rows as a known input through
-f_t, was tried and is worse: the stiff current then lags its input by O(h²) per step, an
-order reduction to 1 that the convergence test catches.)
+block triangular and cheap, and each step costs two ABA calls. Every coupling *into* a
+stiff row is exact: that is what keeps second order when those rows are stiff (algebraic
+in the limit). (Advancing the linear command lag exactly instead, and feeding it to the
+motor rows as a known input through f_t, was tried and is worse: the stiff current then
+lags its input by O(h²) per step, an order reduction to 1 that the convergence test
+catches.)
 
 For the configuration q (where W = I) the scheme is Heun's method, advanced with
 ``pin.integrate``, the exponential map of SE(3) × rotor angles.
