@@ -66,7 +66,7 @@ def main() -> None:
             profile = find_profile(vehicle, name)
             duration = profile.duration
             source = ProfileSource(profile, vehicle, default.control_period, duration)
-            q0, y0 = system.initial_state(vehicle.initial_position, vehicle.initial_rpy)
+            q0, y0 = system.initial_state(vehicle.run.initial_position, vehicle.run.initial_rpy)
             qr, _ = reference_run(
                 system,
                 q0,

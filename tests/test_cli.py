@@ -39,7 +39,7 @@ HEADER_START = "time [s],x [m]"
 
 def rows_for(duration: float, vehicle: CompiledVehicle) -> int:
     """CSV rows of a run: one per output period, both ends."""
-    return round(duration / vehicle.output_period) + 1
+    return round(duration / vehicle.run.output_period) + 1
 
 
 def make_runner() -> CliRunner:
@@ -560,7 +560,7 @@ def test_bad_run_options(
         "run", "--vehicle", artifact, "--profile", "forward", *options, "-o", out / "x.csv"
     )
     line = assert_one_line_error(result)
-    assert line == "urblc: error: " + message.format(cp=bluerov2.control_period)
+    assert line == "urblc: error: " + message.format(cp=bluerov2.run.control_period)
     assert files_in(out) == []
 
 

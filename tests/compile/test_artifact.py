@@ -88,10 +88,10 @@ def test_round_trip_scalars_and_names(bluerov2: CompiledVehicle, loaded: Compile
     assert loaded.mass == bluerov2.mass
     assert loaded.fluid_density == bluerov2.fluid_density
     assert loaded.gravity == bluerov2.gravity
-    assert (loaded.step, loaded.control_period, loaded.output_period) == (
-        bluerov2.step,
-        bluerov2.control_period,
-        bluerov2.output_period,
+    assert (loaded.run.step, loaded.run.control_period, loaded.run.output_period) == (
+        bluerov2.run.step,
+        bluerov2.run.control_period,
+        bluerov2.run.output_period,
     )
     assert loaded.thruster_names == bluerov2.thruster_names
     assert [link.name for link in loaded.links] == [link.name for link in bluerov2.links]
@@ -109,14 +109,15 @@ def test_round_trip_scalars_and_names(bluerov2: CompiledVehicle, loaded: Compile
         "cg",
         "thruster_axes",
         "thruster_positions",
-        "initial_position",
-        "initial_rpy",
+        "run.initial_position",
+        "run.initial_rpy",
         "cb",
     ],
 )
 def test_round_trip_arrays(bluerov2: CompiledVehicle, loaded: CompiledVehicle, attr: str) -> None:
-    expected = getattr(bluerov2, attr)
-    actual = getattr(loaded, attr)
+    expected, actual = bluerov2, loaded
+    for part in attr.split("."):
+        expected, actual = getattr(expected, part), getattr(actual, part)
     assert actual.shape == expected.shape
     np.testing.assert_allclose(actual, expected, **TIGHT)
 

@@ -85,7 +85,7 @@ def test_bluerov2_flies_forward_on_demand_frames_as_a_client(bluerov2):
         "127.0.0.1",
         listener.getsockname()[1],
         bluerov2.thruster_names,
-        bluerov2.control_period,
+        bluerov2.run.control_period,
         bluerov2.name,
         to_command,
     ) as source:
@@ -109,7 +109,7 @@ def test_bluerov2_flies_forward_when_served(bluerov2):
     with TcpServerSource(
         0,
         thrusters=bluerov2.thruster_names,
-        control_period=bluerov2.control_period,
+        control_period=bluerov2.run.control_period,
         vehicle_name=bluerov2.name,
         to_command=to_command,
     ) as source:

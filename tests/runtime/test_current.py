@@ -44,7 +44,7 @@ def test_current_changes_thrust_as_the_water_speed_past_the_propeller(bluerov2):
     """Against the current the propellers see more axial inflow: less thrust at the same ω."""
     still = System(bluerov2)
     against = System(with_water(bluerov2, current=np.array([-0.5, 0.0, 0.0])))
-    q, y = still.initial_state(bluerov2.initial_position, np.zeros(3))
+    q, y = still.initial_state(bluerov2.run.initial_position, np.zeros(3))
     y[6:12] = 200.0 * bluerov2.thrusters.direction  # all spinning forward
     f_still = still.thruster_outputs(q, y)["thrust"]
     f_against = against.thruster_outputs(q, y)["thrust"]

@@ -95,7 +95,7 @@ def test_drifting_vehicle_rises_at_net_buoyancy_over_drag(bluerov2):
 
 def _errors(vehicle, demand, duration, steps):
     system = System(vehicle)
-    q0, y0 = system.initial_state(vehicle.initial_position, np.zeros(3))
+    q0, y0 = system.initial_state(vehicle.run.initial_position, np.zeros(3))
     u = vehicle.allocation.demand_to_command(np.asarray(demand))
     qr, yr = reference_run(system, q0, y0, lambda t: u, duration, duration)
     out = []
@@ -126,7 +126,7 @@ def test_default_adaptive_timing_is_within_a_millimetre_of_the_reference(bluerov
     """The bundled defaults (adaptive steps, interpolated rows) against Radau."""
     u = bluerov2.allocation.demand_to_command(np.array([0.5, 0.2, -0.3, 0.0, 0.0, 0.3]))
     system = System(bluerov2)
-    q0, y0 = system.initial_state(bluerov2.initial_position, np.zeros(3))
+    q0, y0 = system.initial_state(bluerov2.run.initial_position, np.zeros(3))
     timing = Timing.for_vehicle(bluerov2)
     traj = simulate(bluerov2, ConstantSource(u), 8.0, timing, system)
     qr, _ = reference_run(system, q0, y0, lambda t: u, timing.output_period, 8.0)

@@ -82,7 +82,7 @@ def test_the_bluerov2_driven_down_rests_on_the_floor(bluerov2):
     # at rest: over the last 3 s it moves by micrometres (its twist jitters within the
     # vehicle's step tolerance, 3e-4 m/s, on the stiff bed)
     assert np.ptp(traj.q[-31:, :3], axis=0).max() < 1e-5
-    assert np.abs(y[:6]).max() < bluerov2.tolerance
+    assert np.abs(y[:6]).max() < bluerov2.run.tolerance
     system = System(bluerov2)
     up = system.up_in_body(q)
     params = steady.bluerov2_thruster()

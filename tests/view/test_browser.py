@@ -153,7 +153,7 @@ def artefacts(tmp_path_factory) -> Path:
 def pages(bluerov2, artefacts):
     """The design page and the playback page of a 5 s yaw run of the bundled BlueROV2."""
     profile = find_profile(bluerov2, "yaw")
-    source = ProfileSource(profile, bluerov2, bluerov2.control_period, 5.0)
+    source = ProfileSource(profile, bluerov2, bluerov2.run.control_period, 5.0)
     traj = simulate(bluerov2, source, 5.0)
     csv = artefacts / "yaw.csv"
     write_csv(bluerov2, traj, csv)

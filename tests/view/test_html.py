@@ -28,7 +28,7 @@ NAMESPACES = {"http://www.w3.org/1999/xhtml"}
 def yaw_run(bluerov2, tmp_path_factory):
     """A short run of the bundled BlueROV2 (yaw profile, 5 s): the trajectory and its CSV."""
     profile = find_profile(bluerov2, "yaw")
-    source = ProfileSource(profile, bluerov2, bluerov2.control_period, 5.0)
+    source = ProfileSource(profile, bluerov2, bluerov2.run.control_period, 5.0)
     traj = simulate(bluerov2, source, 5.0)
     path = tmp_path_factory.mktemp("view") / "yaw.csv"
     write_csv(bluerov2, traj, path)

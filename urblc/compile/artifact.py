@@ -16,7 +16,7 @@ from typing import Any, cast
 import numpy as np
 
 from urblc.atomic import atomic_write
-from urblc.compile.vehicle import CompiledVehicle, LumpedBody
+from urblc.compile.vehicle import CompiledVehicle, LumpedBody, RunDefaults
 from urblc.errors import ArtifactError
 from urblc.models.base import CompiledModel, LinkField
 from urblc.models.propeller.params import ThrusterParams, ThrusterTable
@@ -45,10 +45,10 @@ def save(vehicle: CompiledVehicle, path: Path) -> None:
             "fluid_density": vehicle.fluid_density,
             "gravity": vehicle.gravity,
             "mass": vehicle.mass,
-            "step": vehicle.step,
-            "control_period": vehicle.control_period,
-            "output_period": vehicle.output_period,
-            "tolerance": vehicle.tolerance,
+            "step": vehicle.run.step,
+            "control_period": vehicle.run.control_period,
+            "output_period": vehicle.run.output_period,
+            "tolerance": vehicle.run.tolerance,
         },
     }
     arrays = {
@@ -58,8 +58,8 @@ def save(vehicle: CompiledVehicle, path: Path) -> None:
         "cg": vehicle.cg,
         "thruster_axes": vehicle.thruster_axes,
         "thruster_positions": vehicle.thruster_positions,
-        "initial_position": vehicle.initial_position,
-        "initial_rpy": vehicle.initial_rpy,
+        "initial_position": vehicle.run.initial_position,
+        "initial_rpy": vehicle.run.initial_rpy,
         "link_table": np.array(
             [
                 [
@@ -252,12 +252,14 @@ def _vehicle(path: Path, arrays: dict[str, np.ndarray], header: dict) -> Compile
         thrusters=thrusters,
         thruster_axes=arrays["thruster_axes"],
         thruster_positions=arrays["thruster_positions"],
-        step=scalars["step"],
-        control_period=scalars["control_period"],
-        output_period=scalars["output_period"],
-        tolerance=scalars["tolerance"],
-        initial_position=arrays["initial_position"],
-        initial_rpy=arrays["initial_rpy"],
+        run=RunDefaults(
+            step=scalars["step"],
+            control_period=scalars["control_period"],
+            output_period=scalars["output_period"],
+            tolerance=scalars["tolerance"],
+            initial_position=arrays["initial_position"],
+            initial_rpy=arrays["initial_rpy"],
+        ),
         urdf_text=str(arrays["urdf"]),
         source=header["source"],
         profiles_dir=header["profiles_dir"],

@@ -31,11 +31,27 @@ class LumpedBody:
 
 
 @dataclass(frozen=True)
+class RunDefaults:
+    """How a run of this vehicle is timed and where it starts.
+
+    The overlay's `simulation` and `initial`; ``urblc.runtime.simulate.Timing`` takes the
+    command line's overrides.
+    """
+
+    step: float  # [s] largest integrator step
+    control_period: float  # [s]
+    output_period: float  # [s]
+    tolerance: float  # local error per step (0: fixed steps)
+    initial_position: np.ndarray  # [m]
+    initial_rpy: np.ndarray  # [rad]
+
+
+@dataclass(frozen=True)
 class CompiledVehicle:
     """Everything a run needs; serialisable (see ``urblc.compile.artifact``).
 
     The body (Pinocchio model, mass, centre of gravity, links), the thrusters (layout,
-    constants, allocation), the run's defaults, and the compiled force models
+    constants, allocation), the run's defaults (``run``), and the compiled force models
     (``models``: field, surface, sea floor, current, Fossen, ... as registered in
     ``urblc.models``, each with its own arrays).
     """
@@ -53,12 +69,7 @@ class CompiledVehicle:
     thrusters: ThrusterParams
     thruster_axes: np.ndarray  # n×3 unit thrust axes, root frame
     thruster_positions: np.ndarray  # n×3 rotor centres, root frame [m]
-    step: float  # [s] largest integrator step
-    control_period: float  # [s]
-    output_period: float  # [s]
-    tolerance: float  # local error per step (0: fixed steps)
-    initial_position: np.ndarray  # [m]
-    initial_rpy: np.ndarray  # [rad]
+    run: RunDefaults  # timing and start pose of a run, unless the command line says other
     urdf_text: str
     source: str  # overlay path, for messages
     profiles_dir: str
@@ -209,12 +220,14 @@ def compile_vehicle(loaded: LoadedVehicle) -> CompiledVehicle:
         thrusters=thruster_params(list(spec.thrusters.values())),
         thruster_axes=axes,
         thruster_positions=positions,
-        step=sim.step,
-        control_period=sim.control_period,
-        output_period=sim.output_period,
-        tolerance=sim.tolerance,
-        initial_position=np.array(spec.initial.position),
-        initial_rpy=np.array(spec.initial.rpy),
+        run=RunDefaults(
+            step=sim.step,
+            control_period=sim.control_period,
+            output_period=sim.output_period,
+            tolerance=sim.tolerance,
+            initial_position=np.array(spec.initial.position),
+            initial_rpy=np.array(spec.initial.rpy),
+        ),
         urdf_text=info.text,
         source=str(loaded.path),
         profiles_dir=str(loaded.profiles_dir),

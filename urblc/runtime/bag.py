@@ -247,7 +247,7 @@ class BagSource(SampledSource):
         period = _check_seconds(
             path,
             "the control period",
-            vehicle.control_period if control_period is None else control_period,
+            vehicle.run.control_period if control_period is None else control_period,
             positive=True,
         )
         start = _check_seconds(path, "start", start)

@@ -55,14 +55,14 @@ class Timing:
         """Vehicle defaults overridden by what is given; checked."""
         if tolerance == 0 and step is None:
             raise SimulationError(
-                f"fixed steps (tolerance 0) need an explicit step; the vehicle's {vehicle.step} s "
-                "is its largest adaptive step"
+                "fixed steps (tolerance 0) need an explicit step; the vehicle's "
+                f"{vehicle.run.step} s is its largest adaptive step"
             )
         timing = cls(
-            step if step is not None else vehicle.step,
-            control_period if control_period is not None else vehicle.control_period,
-            output_period if output_period is not None else vehicle.output_period,
-            tolerance if tolerance is not None else vehicle.tolerance,
+            step if step is not None else vehicle.run.step,
+            control_period if control_period is not None else vehicle.run.control_period,
+            output_period if output_period is not None else vehicle.run.output_period,
+            tolerance if tolerance is not None else vehicle.run.tolerance,
         )
         for name, value in (
             ("step", timing.step),
@@ -166,8 +166,8 @@ def simulate(
         raise SimulationError(f"duration must be a positive number of seconds, got {duration}")
     system = system or System(vehicle)
     q, y = system.initial_state(
-        vehicle.initial_position if position is None else position,
-        vehicle.initial_rpy if rpy is None else rpy,
+        vehicle.run.initial_position if position is None else position,
+        vehicle.run.initial_rpy if rpy is None else rpy,
     )
     period = timing.control_period
     per_output = _ratio(timing.output_period, period) or 1
