@@ -74,19 +74,6 @@ def test_the_paper_form_astern_is_the_known_exception(bluerov2):
     assert (vehicle > 0).all() and (rotor > 0).all()
 
 
-def _undamped(bluerov2):
-    """The bundled vehicle in deep water without field drag, and its mass matrix."""
-    field = bluerov2.params("field")
-    bare = replace_params(
-        with_water(bluerov2, surface=None, floor=None),
-        "field",
-        field._replace(damping=np.zeros((6, 6))),
-    )
-    system = System(bare)
-    M = pin.crba(system.model, system.data, pin.neutral(system.model))
-    return system, np.triu(M) + np.triu(M, 1).T
-
-
 def _power(system, M, q, y):
     """dE/dt at (q, y) with the supply at zero: E = kinetic (rotors included) + ½ Σ L i²
     + the potential of weight and buoyancy, m g z_G − ρ V g z_B."""
@@ -107,7 +94,15 @@ def _power(system, M, q, y):
 def test_an_unpowered_vehicle_without_hull_damping_never_gains_energy(bluerov2, seed):
     """Random attitudes, twists, rotor speeds and currents, the supply at zero, no field drag:
     only the propellers, motors and rotor losses act, and they may only take energy out."""
-    system, M = _undamped(bluerov2)
+    field = bluerov2.params("field")
+    bare = replace_params(
+        with_water(bluerov2, surface=None, floor=None),
+        "field",
+        field._replace(damping=np.zeros((6, 6))),
+    )
+    system = System(bare)
+    M = pin.crba(system.model, system.data, pin.neutral(system.model))
+    M = np.triu(M) + np.triu(M, 1).T
     rng = np.random.default_rng(seed)
     q, y = system.initial_state(np.zeros(3), rng.uniform(-np.pi, np.pi, 3))
     nv, n = system.nv, system.n
@@ -129,9 +124,17 @@ def test_an_unpowered_vehicle_without_hull_damping_never_gains_energy(bluerov2, 
 def test_a_coasting_vehicle_with_windmilling_rotors_loses_energy(bluerov2, speed):
     """The case the issue measured (+0.4 W at 1 m/s): coasting forward unpowered with the
     rotors windmilling slower than the flow (the water drives them)."""
-    system, M = _undamped(bluerov2)
+    field = bluerov2.params("field")
+    bare = replace_params(
+        with_water(bluerov2, surface=None, floor=None),
+        "field",
+        field._replace(damping=np.zeros((6, 6))),
+    )
+    system = System(bare)
+    M = pin.crba(system.model, system.data, pin.neutral(system.model))
+    M = np.triu(M) + np.triu(M, 1).T
     q, y = system.initial_state(np.zeros(3), np.zeros(3))
-    nv = system.nv
+    nv, n = system.nv, system.n
     y[0] = speed
     p = system.prop
     va = p.G @ y[:6]
