@@ -43,7 +43,6 @@ class Propeller(NamedTuple):
     kq: np.ndarray
     reverse: np.ndarray
     km_eta: np.ndarray  # k_m / η
-    eta_sq: np.ndarray  # η²: the η power term's κ where the water drives the rotor
     vsup: np.ndarray  # supply voltage [V]
     lag: np.ndarray  # command lag [s]
     table: np.ndarray  # bool: table thrusters
@@ -86,7 +85,6 @@ def propeller(params: ThrusterParams, axes: np.ndarray, positions: np.ndarray) -
         kq=p.k_q,
         reverse=p.reverse,
         km_eta=p.k_m / p.efficiency,
-        eta_sq=p.efficiency * p.efficiency,
         vsup=p.voltage,
         lag=p.lag,
         table=table,
@@ -113,20 +111,11 @@ def rho(p: Propeller, s: np.ndarray) -> np.ndarray:
     return np.where(s < 0, p.reverse, 1.0)
 
 
-def eta_factor(p: Propeller, s: np.ndarray, va: np.ndarray, slip: np.ndarray) -> np.ndarray:
-    """ρ(s) σ κ of the η power term (``slip`` = k_r s − v_a).
-
-    URBL's form (the paper's eq. 10): σ = κ = 1. The symmetric form, eq. 9's power balance
-    in all four quadrants: σ = sign(v_a); κ = 1 where the propeller pushes the vehicle, and
-    κ = η² where its thrust opposes the flow (slip · v_a < 0): a rotor the water drives
-    gains η times the power the vehicle loses (not 1/η times it), one braking against the
-    flow takes η times it. κ switches only where the term is zero (slip = 0), so the load
-    stays continuous, and no state of rotor and inflow gains energy (tested).
-    """
+def eta_factor(p: Propeller, s: np.ndarray, va: np.ndarray) -> np.ndarray:
+    """ρ(s) σ of the η power term: σ = sign(v_a) for a symmetric one, 1 for URBL's."""
     if not p.has_symmetric:
         return rho(p, s)
-    passive = np.sign(va) * np.where(slip * va < 0.0, p.eta_sq, 1.0)
-    return rho(p, s) * np.where(p.symmetric, passive, 1.0)
+    return rho(p, s) * np.where(p.symmetric, np.sign(va), 1.0)
 
 
 def thrust(p: Propeller, s: np.ndarray, va: np.ndarray, volt: np.ndarray) -> np.ndarray:
@@ -145,9 +134,7 @@ def table_torque(p: Propeller, volt: np.ndarray) -> np.ndarray:
 def load_torque(p: Propeller, s: np.ndarray, va: np.ndarray) -> np.ndarray:
     """Water torque on each rotor, in s coordinates [N·m] (eq. 10, + k_q s|s|)."""
     return (
-        -eta_factor(p, s, va, p.kr * s - va) * p.km_eta * va * (p.kr * s - va)
-        - p.kloss * s
-        - p.kq * s * np.abs(s)
+        -eta_factor(p, s, va) * p.km_eta * va * (p.kr * s - va) - p.kloss * s - p.kq * s * np.abs(s)
     )
 
 
@@ -158,5 +145,4 @@ def supply_current(p: Propeller, volt: np.ndarray, current: np.ndarray) -> np.nd
 
 def speed_coefficient(p: Propeller, s: np.ndarray, va: np.ndarray) -> np.ndarray:
     """−∂(net rotor torque)/∂s [N·m·s/rad]: damper, losses, k_q and the v_a term."""
-    eta = eta_factor(p, s, va, p.kr * s - va)
-    return p.d + p.kloss + 2.0 * p.kq * np.abs(s) + eta * p.km_eta * p.kr * va
+    return p.d + p.kloss + 2.0 * p.kq * np.abs(s) + eta_factor(p, s, va) * p.km_eta * p.kr * va
