@@ -2,10 +2,11 @@
 
 With the command lag settled (V = the ESC's voltage for u) and ds/dt = di/dt = 0,
 eliminating the current from R i + k s = V leaves one equation in s for a given axial
-speed v_a (ρ = the reverse factor for s < 0, 1 otherwise; σ = sign(v_a) for the
-symmetric η term, 1 for URBL's):
+speed v_a (ρ = the reverse factor for s < 0, 1 otherwise; for the symmetric η term
+σ = sign(v_a), κ = η² where the water drives the rotor, (k_r s − v_a) v_a < 0, else 1, and
+ρ blended linearly over |s| < 10 rad/s; σ = κ = 1 for URBL's):
 
-    k (V − k s) / R − d s − ρ σ (k_m/η) v_a (k_r s − v_a) − k_loss s − k_q s|s| = 0
+    k (V − k s) / R − d s − ρ σ κ (k_m/η) v_a (k_r s − v_a) − k_loss s − k_q s|s| = 0
 
 linear in s for the paper's model (k_q = 0, solved in closed form) and solved by bisection
 otherwise. ESC: V = V_s g sign(u) max(0, |u| − δ)/(1 − δ).
@@ -27,6 +28,20 @@ def voltage(p: dict, u: float) -> float:
     return float(duty * _get(p, "supply", "gain", 1.0) * p["supply"]["voltage"])
 
 
+S_BLEND = 10.0  # [rad/s] the symmetric η term's reverse factor blends over |s| < S_BLEND
+
+
+def _eta_factor(p: dict, s: float, va: float) -> float:
+    """ρ σ κ of the η power term: for the symmetric one sign(v_a), × η² where the water
+    drives the rotor, and the reverse factor blended linearly through s = 0; ρ(s) for URBL's."""
+    reverse = _get(p, "propeller", "reverse", 1.0)
+    if p["propeller"].get("advance_torque", "urbl") != "symmetric":
+        return reverse if s < 0 else 1.0
+    driven = (p["propeller"]["k_r"] * s - va) * va < 0
+    blend = reverse + (1.0 - reverse) * min(1.0, max(0.0, 0.5 + s / (2.0 * S_BLEND)))
+    return float(np.sign(va)) * (p["propeller"]["efficiency"] ** 2 if driven else 1.0) * blend
+
+
 def rotor_speed(p: dict, u: float, va: float) -> float:
     k, R = p["motor"]["constant"], p["motor"]["resistance"]
     km, kr = p["propeller"]["k_m"], p["propeller"]["k_r"]
@@ -40,12 +55,10 @@ def rotor_speed(p: dict, u: float, va: float) -> float:
     from scipy.optimize import brentq
 
     def torque(s: float) -> float:
-        rho = reverse if s < 0 else 1.0
-        sigma = float(np.sign(va)) if symmetric else 1.0
         return (
             k * (volt - k * s) / R
             - d * s
-            - rho * sigma * km / eta * va * (kr * s - va)
+            - _eta_factor(p, s, va) * km / eta * va * (kr * s - va)
             - kl * s
             - kq * s * abs(s)
         )
@@ -67,10 +80,8 @@ def current(p: dict, u: float, s: float) -> float:
 def load_torque(p: dict, s: float, va: float) -> float:
     """The water's torque on the rotor (eq. 10 + k_q s|s|), s coordinates [N·m]."""
     km, kr = p["propeller"]["k_m"], p["propeller"]["k_r"]
-    rho = _get(p, "propeller", "reverse", 1.0) if s < 0 else 1.0
-    sigma = float(np.sign(va)) if p["propeller"].get("advance_torque") == "symmetric" else 1.0
     return (
-        -rho * sigma * km / p["propeller"]["efficiency"] * va * (kr * s - va)
+        -_eta_factor(p, s, va) * km / p["propeller"]["efficiency"] * va * (kr * s - va)
         - p["propeller"]["k_loss"] * s
         - _get(p, "propeller", "k_q") * s * abs(s)
     )

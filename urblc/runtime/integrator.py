@@ -182,7 +182,7 @@ class Stepper:
             s = self.dir * y[6:nv]
             if p.has_reverse or p.has_symmetric:
                 tn[:n] *= kernels.rho(p, s)
-                tn[n:] *= kernels.eta_factor(p, s, lin[self.r_va])
+                tn[n:] *= kernels.eta_factor(p, s, lin[self.r_va], lin[self.r_slip])
             if p.has_kq:
                 tn[n:] += self.kq * s * np.abs(s)
         sysm = self.system
@@ -240,7 +240,7 @@ class Stepper:
                 winv = np.linalg.inv(np.eye(6) - GAMMA * h * jacobian)
         # per-thruster 2×2 blocks of W⁻¹ and the coupling of ω to ν
         s = self.dir * y[6:nv]
-        eta = kernels.eta_factor(p, s, va)
+        eta = kernels.eta_factor(p, s, va, slip)
         one_a = one_a0 + a1 * eta * va
         if p.has_kq:  # the k_q s|s| torque's exact −2 k_q |s|
             one_a = one_a + a_q * np.abs(s)

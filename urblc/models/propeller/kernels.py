@@ -25,6 +25,8 @@ import numpy as np
 from urblc.models.propeller.params import ThrusterParams, esc_voltage, table_thrust
 from urblc.rotations import skew
 
+S_BLEND = 10.0  # [rad/s] half-width of the η term's reverse-factor blend (~3 % of a T200's top)
+
 
 class Propeller(NamedTuple):
     """The thrusters of one vehicle as arrays (length n), and the geometry of their forces."""
@@ -43,6 +45,7 @@ class Propeller(NamedTuple):
     kq: np.ndarray
     reverse: np.ndarray
     km_eta: np.ndarray  # k_m / η
+    eta_sq: np.ndarray  # η²: the η power term's κ where the water drives the rotor
     vsup: np.ndarray  # supply voltage [V]
     lag: np.ndarray  # command lag [s]
     table: np.ndarray  # bool: table thrusters
@@ -51,6 +54,7 @@ class Propeller(NamedTuple):
     has_kq: bool
     symmetric: np.ndarray  # bool: symmetric η term
     has_symmetric: bool
+    all_symmetric: bool
     inv_L: np.ndarray  # 1/L, 0 for a table thruster (no motor)
     G: np.ndarray  # n×6: v_a = G ν, each rotor centre's velocity along its axis
     Bt: np.ndarray  # 6×2n: root wrench = Bt @ [F; direction·τ_load]
@@ -85,6 +89,7 @@ def propeller(params: ThrusterParams, axes: np.ndarray, positions: np.ndarray) -
         kq=p.k_q,
         reverse=p.reverse,
         km_eta=p.k_m / p.efficiency,
+        eta_sq=p.efficiency * p.efficiency,
         vsup=p.voltage,
         lag=p.lag,
         table=table,
@@ -93,6 +98,7 @@ def propeller(params: ThrusterParams, axes: np.ndarray, positions: np.ndarray) -
         has_kq=bool(np.any(p.k_q != 0.0)),
         symmetric=symmetric,
         has_symmetric=bool(symmetric.any()),
+        all_symmetric=bool(symmetric.all()),
         inv_L=np.where(table, 0.0, 1.0 / p.inductance),  # no motor on a table
         G=np.array(rows).reshape(n_thrusters, 6),
         Bt=Bt,
@@ -111,11 +117,41 @@ def rho(p: Propeller, s: np.ndarray) -> np.ndarray:
     return np.where(s < 0, p.reverse, 1.0)
 
 
-def eta_factor(p: Propeller, s: np.ndarray, va: np.ndarray) -> np.ndarray:
-    """ρ(s) σ of the η power term: σ = sign(v_a) for a symmetric one, 1 for URBL's."""
+def eta_factor(p: Propeller, s: np.ndarray, va: np.ndarray, slip: np.ndarray) -> np.ndarray:
+    """ρ(s) σ κ of the η power term (``slip`` = k_r s − v_a).
+
+    URBL's form (the paper's eq. 10): σ = κ = 1, ρ(s). The symmetric form, eq. 9's power
+    balance in all four quadrants, with ρ blended through s = 0 (``blended_rho``):
+    σ = sign(v_a); κ = 1 where the propeller pushes the vehicle, and
+    κ = η² where its thrust opposes the flow (slip · v_a < 0): a rotor the water drives
+    gains η times the power the vehicle loses (not 1/η times it), one braking against the
+    flow takes η times it. κ switches only where the term is zero (slip = 0), so the load
+    stays continuous, and no state of rotor and inflow gains energy (tested).
+    """
     if not p.has_symmetric:
         return rho(p, s)
-    return rho(p, s) * np.where(p.symmetric, np.sign(va), 1.0)
+    out = np.where(slip * va < 0.0, p.eta_sq, 1.0)
+    out *= np.sign(va)
+    if p.has_reverse:
+        out *= blended_rho(p, s)
+    return out if p.all_symmetric else np.where(p.symmetric, out, rho(p, s))
+
+
+def blended_rho(p: Propeller, s: np.ndarray) -> np.ndarray:
+    """The reverse factor of the symmetric η term: ρ(s), blended linearly over |s| < S_BLEND.
+
+    The η term does not vanish at s = 0 (a stopped rotor in a flow feels the water's
+    torque), so a ρ that jumps there would make the torque jump, and a rotor braking
+    through s = 0 could be held at 0 by it (a sliding mode no step size resolves). Thrust
+    and power are ∝ |s| and nil there; the blend keeps the load continuous and, while the
+    reverse factor is at least η, passive.
+    """
+    if not p.has_reverse:
+        return np.ones_like(s)
+    weight = np.minimum(np.maximum(0.5 + s * (0.5 / S_BLEND), 0.0), 1.0)
+    weight *= 1.0 - p.reverse
+    weight += p.reverse
+    return weight
 
 
 def thrust(p: Propeller, s: np.ndarray, va: np.ndarray, volt: np.ndarray) -> np.ndarray:
@@ -134,7 +170,9 @@ def table_torque(p: Propeller, volt: np.ndarray) -> np.ndarray:
 def load_torque(p: Propeller, s: np.ndarray, va: np.ndarray) -> np.ndarray:
     """Water torque on each rotor, in s coordinates [N·m] (eq. 10, + k_q s|s|)."""
     return (
-        -eta_factor(p, s, va) * p.km_eta * va * (p.kr * s - va) - p.kloss * s - p.kq * s * np.abs(s)
+        -eta_factor(p, s, va, p.kr * s - va) * p.km_eta * va * (p.kr * s - va)
+        - p.kloss * s
+        - p.kq * s * np.abs(s)
     )
 
 
@@ -145,4 +183,5 @@ def supply_current(p: Propeller, volt: np.ndarray, current: np.ndarray) -> np.nd
 
 def speed_coefficient(p: Propeller, s: np.ndarray, va: np.ndarray) -> np.ndarray:
     """−∂(net rotor torque)/∂s [N·m·s/rad]: damper, losses, k_q and the v_a term."""
-    return p.d + p.kloss + 2.0 * p.kq * np.abs(s) + eta_factor(p, s, va) * p.km_eta * p.kr * va
+    eta = eta_factor(p, s, va, p.kr * s - va)
+    return p.d + p.kloss + 2.0 * p.kq * np.abs(s) + eta * p.km_eta * p.kr * va

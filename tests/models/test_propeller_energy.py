@@ -1,0 +1,153 @@
+"""No passive configuration gains energy: the propeller's four quadrants and the whole vehicle.
+
+Power balance of the propeller (paper eq. 9): the water receives −(F v_a + τ s) from the
+vehicle (thrust F on the housing moving at v_a along the axis) and from the rotor (load
+torque τ on a rotor turning at s). Passive means F v_a + τ s ≤ 0 at every state: where the
+propeller pushes, the rotor gives 1/η times what the vehicle gains; where the water drives
+the rotor (thrust against the flow), the rotor gains η times what the vehicle loses.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from builders import replace_params, with_water
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from urblc.models.propeller import kernels
+from urblc.runtime.dynamics import System
+
+speeds = st.floats(-400.0, 400.0, allow_nan=False)  # rotor speed s [rad/s]
+inflows = st.floats(-3.0, 3.0, allow_nan=False)  # axial speed through the water v_a [m/s]
+
+
+def _propeller(bluerov2):
+    return kernels.propeller(
+        bluerov2.thrusters, bluerov2.thruster_axes, bluerov2.thruster_positions
+    )
+
+
+@settings(max_examples=400, deadline=None)
+@given(s=speeds, va=inflows)
+def test_the_bundled_propeller_takes_energy_in_every_quadrant(bluerov2, s, va):
+    p = _propeller(bluerov2)
+    assert p.symmetric.all()  # the t200 preset: the symmetric (passive) η term
+    s_, va_ = np.full(p.n, s), np.full(p.n, va)
+    power = kernels.thrust(p, s_, va_, np.zeros(p.n)) * va_ + kernels.load_torque(p, s_, va_) * s_
+    scale = 1e-12 * (1.0 + float(np.abs(kernels.thrust(p, s_, va_, np.zeros(p.n)) * va_).max()))
+    assert power.max() <= scale
+
+
+@settings(max_examples=200, deadline=None)
+@given(s=speeds, va=inflows)
+def test_the_rotor_gains_eta_times_what_the_vehicle_loses_where_the_water_drives_it(
+    bluerov2, s, va
+):
+    """The η term alone: τ_η s = −F v_a / η where the propeller pushes; where its thrust
+    opposes the flow the rotor gains η |F v_a| if the water drives it (s v_a > 0) and gives
+    η |F v_a| if it brakes against the flow (s v_a < 0); within the reverse factor's blend
+    (|s| < 10 rad/s) scaled by ρ_η/ρ."""
+    p = _propeller(bluerov2)
+    s_, va_ = np.full(p.n, s), np.full(p.n, va)
+    vehicle = kernels.thrust(p, s_, va_, np.zeros(p.n)) * va_  # power into the vehicle
+    eta = p.params.efficiency
+    rotor = (kernels.load_torque(p, s_, va_) + p.kloss * s_ + p.kq * s_ * np.abs(s_)) * s_
+    expected = np.where(vehicle >= 0.0, -vehicle / eta, -eta * np.sign(s * va) * vehicle)
+    # the η term's reverse factor blends through s = 0 (the thrust's does not): ρ_η / ρ
+    expected = expected * kernels.blended_rho(p, s_) / kernels.rho(p, s_)
+    np.testing.assert_allclose(rotor, expected, rtol=1e-12, atol=1e-12)
+
+
+def test_the_load_is_continuous_through_a_stopped_rotor(bluerov2):
+    """A stopped rotor in a flow feels one torque, from either side: a jump there (the
+    reverse factor's) held a braking rotor at s = 0, a sliding mode no step resolves."""
+    p = _propeller(bluerov2)
+    va = np.full(p.n, 1.0)
+    below = kernels.load_torque(p, np.full(p.n, -1e-9), va)
+    above = kernels.load_torque(p, np.full(p.n, 1e-9), va)
+    np.testing.assert_allclose(below, above, rtol=1e-6)
+    assert (above > 0).all()  # the flow turns a stopped rotor the way it windmills
+
+
+def test_the_paper_form_astern_is_the_known_exception(bluerov2):
+    """URBL's eq. 10 (advance_torque: urbl) drops sign(s): pushing astern while moving
+    astern, the water drives the rotor and both gain. Kept for reproducing the paper."""
+    import dataclasses
+
+    p = _propeller(bluerov2)
+    urbl = kernels.propeller(
+        dataclasses.replace(bluerov2.thrusters, symmetric=np.zeros(p.n)),
+        bluerov2.thruster_axes,
+        bluerov2.thruster_positions,
+    )
+    s, va = np.full(p.n, -300.0), np.full(p.n, -0.5)  # astern, moving astern, slip < 0
+    vehicle = kernels.thrust(urbl, s, va, np.zeros(p.n)) * va
+    rotor = (kernels.load_torque(urbl, s, va) + urbl.kloss * s + urbl.kq * s * np.abs(s)) * s
+    assert (vehicle > 0).all() and (rotor > 0).all()
+
+
+def _undamped(bluerov2):
+    """The bundled vehicle in deep water without field drag, and its mass matrix."""
+    field = bluerov2.params("field")
+    bare = replace_params(
+        with_water(bluerov2, surface=None, floor=None),
+        "field",
+        field._replace(damping=np.zeros((6, 6))),
+    )
+    system = System(bare)
+    M = pin.crba(system.model, system.data, pin.neutral(system.model))
+    return system, np.triu(M) + np.triu(M, 1).T
+
+
+def _power(system, M, q, y):
+    """dE/dt at (q, y) with the supply at zero: E = kinetic (rotors included) + ½ Σ L i²
+    + the potential of weight and buoyancy, m g z_G − ρ V g z_B."""
+    v = system.vehicle
+    nv, n = system.nv, system.n
+    dy = system.rhs(q, y, np.zeros(n))
+    nu = y[:6]
+    up = system.up_in_body(q)
+    rate_g = up @ (nu[:3] + np.cross(nu[3:], v.cg))
+    rate_b = up @ (nu[:3] + np.cross(nu[3:], v.cb))
+    potential = v.gravity * (v.mass * rate_g - v.fluid_density * v.volume * rate_b)
+    magnetic = float(np.sum(system.prop.L * y[nv : nv + n] * dy[nv : nv + n]))
+    return float(y[:nv] @ M @ dy[:nv]) + magnetic + potential
+
+
+@settings(max_examples=150, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_an_unpowered_vehicle_without_hull_damping_never_gains_energy(bluerov2, seed):
+    """Random attitudes, twists, rotor speeds and currents, the supply at zero, no field drag:
+    only the propellers, motors and rotor losses act, and they may only take energy out."""
+    system, M = _undamped(bluerov2)
+    rng = np.random.default_rng(seed)
+    q, y = system.initial_state(np.zeros(3), rng.uniform(-np.pi, np.pi, 3))
+    nv, n = system.nv, system.n
+    y[:6] = rng.normal(size=6)
+    p = system.prop
+    windmill = p.dir * (p.G @ y[:6]) / p.kr  # the rotor speed at which the flow spins it
+    # rotor speeds around it (where the water drives the rotors) or anywhere up to full speed
+    y[6:nv] = np.where(rng.random(n) < 0.7, rng.uniform(-1.5, 1.5, n) * windmill,
+                       rng.uniform(-400.0, 400.0, n))  # fmt: skip
+    # motor currents: zero half the time (no resistive loss to hide a gain behind)
+    y[nv : nv + n] = rng.normal(size=n) * 5.0 * (rng.random() < 0.5)
+    y[nv + n :] = 0.0  # the lagged supply voltage: unpowered
+    power = _power(system, M, q, y)
+    kinetic = 0.5 * float(y[:nv] @ M @ y[:nv])
+    assert power <= 1e-9 * (1.0 + kinetic)
+
+
+@pytest.mark.parametrize("speed", [0.5, 1.0, 1.5])
+def test_a_coasting_vehicle_with_windmilling_rotors_loses_energy(bluerov2, speed):
+    """The case the issue measured (+0.4 W at 1 m/s): coasting forward unpowered with the
+    rotors windmilling slower than the flow (the water drives them)."""
+    system, M = _undamped(bluerov2)
+    q, y = system.initial_state(np.zeros(3), np.zeros(3))
+    nv = system.nv
+    y[0] = speed
+    p = system.prop
+    va = p.G @ y[:6]
+    y[6:nv] = p.dir * 0.5 * va / p.kr  # half the windmilling speed s = v_a / k_r
+    assert _power(system, M, q, y) < 0.0
