@@ -182,10 +182,19 @@ def test_save_leaves_no_temp_file(bluerov2: CompiledVehicle, tmp_path: Path) -> 
 # --- bad files ----------------------------------------------------------------------------------
 
 
-def test_other_version_says_rebuild(arrays: dict[str, np.ndarray], tmp_path: Path) -> None:
-    path = rewrite(tmp_path / "old.urblc", arrays, header=with_header(arrays, version=VERSION + 1))
+@pytest.mark.parametrize(
+    "version",
+    [
+        pytest.param(4, id="from-before-the-force-model-registry"),
+        pytest.param(VERSION + 1, id="newer"),
+    ],
+)
+def test_other_version_says_rebuild(
+    arrays: dict[str, np.ndarray], tmp_path: Path, version: int
+) -> None:
+    path = rewrite(tmp_path / "old.urblc", arrays, header=with_header(arrays, version=version))
     message = (
-        f"{path}: artifact format version {VERSION + 1} is from another urblc (this one reads "
+        f"{path}: artifact format version {version} is from another urblc (this one reads "
         f"version {VERSION}); rebuild it with `urblc build`"
     )
     with pytest.raises(ArtifactError, match="^" + re.escape(message) + "$"):
@@ -438,18 +447,6 @@ def test_round_trip_every_force_model(bluerov2_fossen: CompiledVehicle, tmp_path
         assert mine.model is theirs.model
         for key, value in theirs.params._asdict().items():
             np.testing.assert_array_equal(getattr(mine.params, key), value)
-
-
-def test_an_artifact_from_before_the_force_model_registry_says_rebuild(
-    arrays: dict[str, np.ndarray], tmp_path: Path
-) -> None:
-    path = rewrite(tmp_path / "v4.urblc", arrays, header=with_header(arrays, version=4))
-    message = (
-        f"{path}: artifact format version 4 is from another urblc (this one reads version "
-        f"{VERSION}); rebuild it with `urblc build`"
-    )
-    with pytest.raises(ArtifactError, match="^" + re.escape(message) + "$"):
-        load(path)
 
 
 def test_an_unknown_force_model_says_rebuild(arrays: dict[str, np.ndarray], tmp_path: Path) -> None:
