@@ -140,11 +140,6 @@ class CompiledModel:
         return self.model.name
 
 
-def scalar(value: float | None) -> np.ndarray:
-    """A number as a 0-d float array (how ``Params`` hold scalars)."""
-    return np.array(np.nan if value is None else float(value))
-
-
 def expect_shapes(model: str, params: Any, shapes: dict[str, tuple[int, ...]]) -> None:
     """ValueError naming the first of ``params``' arrays whose shape is not ``shapes``'."""
     for key, shape in shapes.items():

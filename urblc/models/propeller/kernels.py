@@ -179,9 +179,3 @@ def load_torque(p: Propeller, s: np.ndarray, va: np.ndarray) -> np.ndarray:
 def supply_current(p: Propeller, volt: np.ndarray, current: np.ndarray) -> np.ndarray:
     """The battery's current through an ideal ESC, (V/V_s)·i [A]."""
     return volt / p.vsup * current
-
-
-def speed_coefficient(p: Propeller, s: np.ndarray, va: np.ndarray) -> np.ndarray:
-    """−∂(net rotor torque)/∂s [N·m·s/rad]: damper, losses, k_q and the v_a term."""
-    eta = eta_factor(p, s, va, p.kr * s - va)
-    return p.d + p.kloss + 2.0 * p.kq * np.abs(s) + eta * p.km_eta * p.kr * va
