@@ -16,3 +16,9 @@ def bluerov2() -> CompiledVehicle:
 @pytest.fixture(scope="session")
 def bluerov2_fossen() -> CompiledVehicle:
     return compile_path(vehicle_path("bluerov2/fossen"))
+
+
+@pytest.fixture(scope="session")
+def bluerov2_urbl() -> CompiledVehicle:
+    """The paper's model (the variant bluerov2/urbl: its parts, field drag, 5 ballast weights)."""
+    return compile_path(vehicle_path("bluerov2/urbl"))

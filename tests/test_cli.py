@@ -33,7 +33,7 @@ from urblc.errors import SimulationError
 
 REPO = Path(__file__).resolve().parents[1]
 VEHICLE = REPO / "vehicles" / "bluerov2" / "vehicle.yaml"
-URDF = REPO / "urdf" / "bluerov2.urdf"
+URDF = REPO / "urdf" / "bluerov2_ballasted.urdf"
 HEADER_START = "time [s],x [m]"
 
 
@@ -181,7 +181,7 @@ def test_build_prints_summary(build_result: Result, bluerov2: CompiledVehicle) -
     assert f"{bluerov2.net_buoyancy:+.3f} N" in buoyancy
     water = next(line for line in lines if line.strip().startswith("water"))
     assert water.split(None, 1)[1] == (
-        "surface at z = 0 m, floor 30 m below it (320 contact points), no current"
+        "surface at z = 0 m, floor 30 m below it (336 contact points), no current"
     )
     assert any(line.strip().startswith("rank 6, condition number") for line in lines)
     assert "thrust allocation B" in text
@@ -233,7 +233,7 @@ def test_build_lumped_then_fly_it(out: Path) -> None:
     full, lumped = out / "full.urblc", out / "lumped.urblc"
     ok(invoke("build", VEHICLE, "-o", full))
     result = ok(invoke("build", VEHICLE, "--lumped", "-o", lumped))
-    assert "lumped: 28 links and 6 rotors in one rigid body" in result.stdout
+    assert "lumped: 30 links and 6 rotors in one rigid body" in result.stdout
     assert json.loads(ok(invoke("build", VEHICLE, "--lumped", "--json", "--no-artifact")).stdout)[
         "lumped"
     ]
@@ -370,7 +370,7 @@ def test_console_script_subprocess(
 def bad_vehicle_yaml(folder: Path) -> tuple[Path, int]:
     """The BlueROV2 overlay with a negative gravity; returns it and the line of the error."""
     text = VEHICLE.read_text(encoding="utf-8")
-    text = text.replace("urdf: ../../urdf/bluerov2.urdf", f"urdf: {URDF}")
+    text = text.replace("urdf: ../../urdf/bluerov2_ballasted.urdf", f"urdf: {URDF}")
     old = "  gravity: 9.81"
     assert text.count(old) == 1
     text = text.replace(old, "  gravity: -9.81")
@@ -733,7 +733,7 @@ def test_bad_urdf_is_one_line_on_stderr(
 ) -> None:
     (tmp_path / "broken.urdf").write_text(urdf, encoding="utf-8")
     text = VEHICLE.read_text(encoding="utf-8").replace(
-        "urdf: ../../urdf/bluerov2.urdf", "urdf: broken.urdf"
+        "urdf: ../../urdf/bluerov2_ballasted.urdf", "urdf: broken.urdf"
     )
     vehicle = tmp_path / "vehicle.yaml"
     vehicle.write_text(text, encoding="utf-8")

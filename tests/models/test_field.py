@@ -20,14 +20,14 @@ PARTS = {
 }
 
 
-def test_bluerov2_mass_volume_and_buoyancy_from_appendix_a(bluerov2):
+def test_bluerov2_mass_volume_and_buoyancy_from_appendix_a(bluerov2_urbl):
     mass = sum(n * m for n, m, _ in PARTS.values())
     volume = sum(n * m / rho for n, m, rho in PARTS.values())
-    assert bluerov2.mass == pytest.approx(mass, rel=1e-12)  # 10.5151 kg, rotors massless
-    assert bluerov2.volume == pytest.approx(volume, rel=1e-12)
-    assert bluerov2.net_buoyancy == pytest.approx((1000.0 * volume - mass) * 9.81, rel=1e-12)
-    assert 0.15 < bluerov2.net_buoyancy / 9.81 < 0.25  # slightly positive: +0.19 kg
-    assert bluerov2.cb[2] - bluerov2.cg[2] > 0.01  # CB well above CG
+    assert bluerov2_urbl.mass == pytest.approx(mass, rel=1e-12)  # 10.5151 kg, rotors massless
+    assert bluerov2_urbl.volume == pytest.approx(volume, rel=1e-12)
+    assert bluerov2_urbl.net_buoyancy == pytest.approx((1000.0 * volume - mass) * 9.81, rel=1e-12)
+    assert 0.15 < bluerov2_urbl.net_buoyancy / 9.81 < 0.25  # slightly positive: +0.19 kg
+    assert bluerov2_urbl.cb[2] - bluerov2_urbl.cg[2] > 0.01  # CB well above CG
 
 
 def test_damping_matrix_is_symmetric_positive_semidefinite(bluerov2):
@@ -89,7 +89,7 @@ def test_direction_dependent_drag_areas_rotate_with_the_link(tmp_path):
         compile_path(write_vehicle(tmp_path, urdf, overlay, "plate"))
 
 
-def test_links_keep_their_urdf_poses_after_pinocchio_merges_them(bluerov2):
+def test_links_keep_their_urdf_poses_after_pinocchio_merges_them(bluerov2_urbl):
     """Centres of mass in the root frame: the URDF joint origins (the parts' centroids)."""
     import xml.etree.ElementTree as ET
 
@@ -99,7 +99,7 @@ def test_links_keep_their_urdf_poses_after_pinocchio_merges_them(bluerov2):
     for joint in ET.parse(BLUEROV2_URDF).getroot().iter("joint"):
         xyz = [float(c) for c in joint.find("origin").get("xyz").split()]
         origins[joint.find("child").get("link")] = np.array(xyz)
-    for link in bluerov2.links:
+    for link in bluerov2_urbl.links:
         np.testing.assert_allclose(link.com, origins[link.name], atol=1e-12)
-    cg = sum(link.mass * link.com for link in bluerov2.links) / bluerov2.mass
-    np.testing.assert_allclose(bluerov2.cg, cg, atol=1e-12)
+    cg = sum(link.mass * link.com for link in bluerov2_urbl.links) / bluerov2_urbl.mass
+    np.testing.assert_allclose(bluerov2_urbl.cg, cg, atol=1e-12)

@@ -115,7 +115,7 @@ def bag_error(match: str):
 # --- flying recorded joysticks ------------------------------------------------------------
 
 
-def test_xbox_log_at_rest_gives_no_motion(bluerov2: CompiledVehicle, tmp_path: Path) -> None:
+def test_xbox_log_at_rest_gives_no_motion(bluerov2_urbl: CompiledVehicle, tmp_path: Path) -> None:
     """8 axes, both triggers at rest (+1), sticks centred with a little noise: nothing moves
     but the vehicle's own buoyancy."""
     rng = np.random.default_rng(3)
@@ -126,25 +126,25 @@ def test_xbox_log_at_rest_gives_no_motion(bluerov2: CompiledVehicle, tmp_path: P
         axes[[2, 5]] = 1.0 - np.abs(noise[[2, 5]])  # triggers barely off their rest
         msgs.append((i * 0.02, joy(axes.tolist())))
     path = write_bag(tmp_path / "rest.bag", "ros1", {"/joy": (JOY, msgs)})
-    source = BagSource(bluerov2, path)
+    source = BagSource(bluerov2_urbl, path)
     assert source.topic == "/joy" and source.messages == 501
     assert source.duration == pytest.approx(10.0)
     assert source.demands is not None and not np.any(source.demands)
     assert not np.any(source.commands)
-    traj = simulate(bluerov2, source, source.duration)
+    traj = simulate(bluerov2_urbl, source, source.duration)
     assert not np.any(traj.command)
-    n = len(bluerov2.thruster_names)
-    nv = System(bluerov2).nv
+    n = len(bluerov2_urbl.thruster_names)
+    nv = System(bluerov2_urbl).nv
     assert not np.any(traj.y[:, nv + n :])  # supply voltages stay 0
-    drift = simulate(bluerov2, ConstantSource(np.zeros(n)), source.duration)
+    drift = simulate(bluerov2_urbl, ConstantSource(np.zeros(n)), source.duration)
     assert np.array_equal(traj.q, drift.q)
     # it only rises, at net buoyancy over drag
-    assert bluerov2.net_buoyancy > 0
+    assert bluerov2_urbl.net_buoyancy > 0
     x, y, z = traj.q[-1, :3] - traj.q[0, :3]
     assert z > 0.05 and abs(x) < 1e-3 * z and abs(y) < 1e-3 * z
     w = (traj.q[-1, 2] - traj.q[-21, 2]) / (traj.time[-1] - traj.time[-21])
     assert w == pytest.approx(
-        bluerov2.net_buoyancy / bluerov2.params("field").damping[2, 2], rel=1e-3
+        bluerov2_urbl.net_buoyancy / bluerov2_urbl.params("field").damping[2, 2], rel=1e-3
     )
 
 

@@ -32,11 +32,11 @@ def test_a_neutral_body_is_carried_by_the_current(tmp_path):
     np.testing.assert_allclose(traj.y[-1, :3], np.array(CURRENT) * (1 - np.exp(-4.0)), rtol=1e-5)
 
 
-def test_unpowered_bluerov2_drifts_with_the_current_and_rises(bluerov2):
-    drifting = with_water(bluerov2, current=np.array([*CURRENT[:2], 0.0]))
+def test_unpowered_bluerov2_drifts_with_the_current_and_rises(bluerov2_urbl):
+    drifting = with_water(bluerov2_urbl, current=np.array([*CURRENT[:2], 0.0]))
     traj = simulate(drifting, ConstantSource(np.zeros(6)), 20.0)
     last = (traj.q[-1, :3] - traj.q[-11, :3]) / (traj.time[-1] - traj.time[-11])
-    rise = bluerov2.net_buoyancy / bluerov2.params("field").damping[2, 2]
+    rise = bluerov2_urbl.net_buoyancy / bluerov2_urbl.params("field").damping[2, 2]
     np.testing.assert_allclose(last, [CURRENT[0], CURRENT[1], rise], rtol=1e-3, atol=1e-4)
 
 
@@ -98,6 +98,6 @@ def test_the_build_summary_names_the_water(bluerov2):
     assert water(steady) == "no surface (deep water), current (0.3, 0, -0.05) m/s"
     series = with_water(bluerov2, current=np.array([[0, 0, 0, 0], [10, 0.5, 0, 0.0]]))
     assert water(series) == (
-        "surface at z = 0 m, floor 30 m below it (320 contact points), "
+        "surface at z = 0 m, floor 30 m below it (336 contact points), "
         "current: a time series of 2 rows"
     )

@@ -15,14 +15,14 @@ from urblc.runtime.simulate import Timing, simulate
 
 
 @pytest.fixture(scope="module")
-def forward(bluerov2):
-    profile = find_profile(bluerov2, "forward")
+def forward(bluerov2_urbl):
+    profile = find_profile(bluerov2_urbl, "forward")
     timing = Timing(0.02, 0.02, 0.1)  # fixed steps: the balances below are checked to 1e-5
-    source = ProfileSource(profile, bluerov2, timing.control_period, profile.duration)
-    return simulate(bluerov2, source, profile.duration, timing)
+    source = ProfileSource(profile, bluerov2_urbl, timing.control_period, profile.duration)
+    return simulate(bluerov2_urbl, source, profile.duration, timing)
 
 
-def test_forward_profile_is_steady_straight_and_rises_with_net_buoyancy(bluerov2, forward):
+def test_forward_profile_is_steady_straight_and_rises_with_net_buoyancy(bluerov2_urbl, forward):
     traj = forward
     i30 = np.searchsorted(traj.time, 30.0)
     u30, u60 = traj.y[i30, 0], traj.y[-1, 0]
@@ -30,21 +30,25 @@ def test_forward_profile_is_steady_straight_and_rises_with_net_buoyancy(bluerov2
     assert u60 == pytest.approx(u30, abs=1e-6)  # steady
     # straight: no lateral drift, no yaw, tiny roll (the vehicle is symmetric left/right)
     assert abs(traj.q[-1, 1]) < 1e-6
-    system = System(bluerov2)
+    system = System(bluerov2_urbl)
     q, y = traj.q[-1], traj.y[-1]
     e = system.up_in_body(q)  # world up in the body frame
     assert abs(e[1]) < 1e-9
     # force balance along body x and z at steady state, with thrusts solved by hand
     params = steady.bluerov2_thruster()
-    damping = bluerov2.params("field").damping[0, 0]  # isotropic translational drag, Σ ν A [N·s/m]
+    damping = bluerov2_urbl.params("field").damping[
+        0, 0
+    ]  # isotropic translational drag, Σ ν A [N·s/m]
     assert damping == pytest.approx(115.0 * 0.2723, rel=1e-3)
-    net = bluerov2.net_buoyancy
+    net = bluerov2_urbl.net_buoyancy
     va = system.prop.G @ y[:6]
     force = np.zeros(3)
     for j, u in enumerate(traj.command[-1]):
         s = steady.rotor_speed(params, u, va[j])
-        assert y[6 + j] * bluerov2.thrusters.direction[j] == pytest.approx(s, rel=1e-6, abs=1e-9)
-        force += steady.thrust(params, s, va[j]) * bluerov2.thruster_axes[j]
+        assert y[6 + j] * bluerov2_urbl.thrusters.direction[j] == pytest.approx(
+            s, rel=1e-6, abs=1e-9
+        )
+        force += steady.thrust(params, s, va[j]) * bluerov2_urbl.thruster_axes[j]
     # the vertical rise is the net buoyancy against the drag (w = B e_z / ΣνA), plus what
     # the idle vertical thrusters windmill (a brake: they see the climb as v_a)
     assert -abs(net) < force[2] <= 0
@@ -53,17 +57,17 @@ def test_forward_profile_is_steady_straight_and_rises_with_net_buoyancy(bluerov2
     # pitch: the thrust plane is 5.8 mm below the CG and the drag centre is off it too; pitch
     # is not controlled on this frame, so the vehicle settles nose-up where the righting
     # moment (in K e and the weight) balances the thrusters' and the drag's moments
-    cg = bluerov2.cg
-    weight = -bluerov2.mass * bluerov2.gravity * e
-    moment = (bluerov2.params("field").buoyancy @ e - bluerov2.params("field").damping @ y[:6])[
-        3:
-    ] + np.cross(cg, weight)
+    cg = bluerov2_urbl.cg
+    weight = -bluerov2_urbl.mass * bluerov2_urbl.gravity * e
+    moment = (
+        bluerov2_urbl.params("field").buoyancy @ e - bluerov2_urbl.params("field").damping @ y[:6]
+    )[3:] + np.cross(cg, weight)
     for j, u in enumerate(traj.command[-1]):
         s = steady.rotor_speed(params, u, va[j])
-        n_j, r_j = bluerov2.thruster_axes[j], bluerov2.thruster_positions[j]
+        n_j, r_j = bluerov2_urbl.thruster_axes[j], bluerov2_urbl.thruster_positions[j]
         moment += steady.thrust(params, s, va[j]) * np.cross(r_j, n_j)
         load = steady.load_torque(params, s, va[j])  # the water's torque on the rotor
-        moment += bluerov2.thrusters.direction[j] * load * n_j
+        moment += bluerov2_urbl.thrusters.direction[j] * load * n_j
     np.testing.assert_allclose(moment, 0.0, atol=1e-6)
     pitch = -np.arcsin(e[0])
     assert np.radians(-15.0) < pitch < 0  # nose up
@@ -72,24 +76,28 @@ def test_forward_profile_is_steady_straight_and_rises_with_net_buoyancy(bluerov2
     assert rise_rate == pytest.approx(np.cos(pitch) * y[2] - np.sin(pitch) * y[0], rel=1e-4)
 
 
-def test_drifting_vehicle_rises_at_net_buoyancy_over_drag(bluerov2):
+def test_drifting_vehicle_rises_at_net_buoyancy_over_drag(bluerov2_urbl):
     """w = (B − W + windmilling thrust of the idle vertical thrusters) / Σ ν A."""
     from scipy.optimize import brentq
 
-    traj = simulate(bluerov2, ConstantSource(np.zeros(6)), 10.0)  # default, adaptive steps
+    traj = simulate(bluerov2_urbl, ConstantSource(np.zeros(6)), 10.0)  # default, adaptive steps
     w = (traj.q[-1, 2] - traj.q[-21, 2]) / (traj.time[-1] - traj.time[-21])
     params = steady.bluerov2_thruster()
-    vertical = [j for j, n in enumerate(bluerov2.thruster_axes) if n[2] > 0.99]
+    vertical = [j for j, n in enumerate(bluerov2_urbl.thruster_axes) if n[2] > 0.99]
     assert len(vertical) == 2
 
     def balance(speed: float) -> float:  # along z; their axes are +z, so v_a = speed
         windmill = steady.thrust(params, steady.rotor_speed(params, 0.0, speed), speed)
-        return bluerov2.net_buoyancy + 2 * windmill - bluerov2.params("field").damping[2, 2] * speed
+        return (
+            bluerov2_urbl.net_buoyancy
+            + 2 * windmill
+            - bluerov2_urbl.params("field").damping[2, 2] * speed
+        )
 
     expected = brentq(balance, 0.0, 1.0, xtol=1e-14)
     assert w == pytest.approx(expected, rel=1e-4)
     assert (
-        expected < bluerov2.net_buoyancy / bluerov2.params("field").damping[2, 2]
+        expected < bluerov2_urbl.net_buoyancy / bluerov2_urbl.params("field").damping[2, 2]
     )  # windmilling brakes
 
 

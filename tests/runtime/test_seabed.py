@@ -70,40 +70,42 @@ def test_a_current_drags_a_resting_cube_only_past_its_friction(tmp_path, current
         assert expected == pytest.approx(current - friction / DRAG, abs=1e-3)
 
 
-def test_the_bluerov2_driven_down_rests_on_the_floor(bluerov2):
+def test_the_bluerov2_driven_down_rests_on_the_floor(bluerov2_urbl):
     """Heave down at half demand from 1 m over the floor: at rest the bed carries the
     thrust (solved by hand at v_a = 0) less the net buoyancy, on the corners of its
     collision boxes, level."""
-    floor = float(bluerov2.params("seabed").level)
-    assert floor == -30.0 and float(bluerov2.params("surface").level) == 0.0  # the bundled water
-    u = bluerov2.allocation.demand_to_command(np.array([0.0, 0.0, -0.5, 0.0, 0.0, 0.0]))
-    traj = simulate(bluerov2, ConstantSource(u), 15.0, position=np.array([0, 0, floor + 1.0]))
+    floor = float(bluerov2_urbl.params("seabed").level)
+    assert (
+        floor == -30.0 and float(bluerov2_urbl.params("surface").level) == 0.0
+    )  # the bundled water
+    u = bluerov2_urbl.allocation.demand_to_command(np.array([0.0, 0.0, -0.5, 0.0, 0.0, 0.0]))
+    traj = simulate(bluerov2_urbl, ConstantSource(u), 15.0, position=np.array([0, 0, floor + 1.0]))
     q, y = traj.q[-1], traj.y[-1]
     # at rest: over the last 3 s it moves by micrometres (its twist jitters within the
     # vehicle's step tolerance, 3e-4 m/s, on the stiff bed)
     assert np.ptp(traj.q[-31:, :3], axis=0).max() < 1e-5
-    assert np.abs(y[:6]).max() < bluerov2.run.tolerance
-    system = System(bluerov2)
+    assert np.abs(y[:6]).max() < bluerov2_urbl.run.tolerance
+    system = System(bluerov2_urbl)
     up = system.up_in_body(q)
     params = steady.bluerov2_thruster()
     thrust = sum(  # world-vertical part; weight and buoyancy are vertical
         steady.thrust(params, steady.rotor_speed(params, uj, 0.0), 0.0) * (axis @ up)
-        for uj, axis in zip(u, bluerov2.thruster_axes, strict=True)
+        for uj, axis in zip(u, bluerov2_urbl.thruster_axes, strict=True)
     )
-    load = -(thrust + bluerov2.net_buoyancy)  # [N] pressing on the bed
+    load = -(thrust + bluerov2_urbl.net_buoyancy)  # [N] pressing on the bed
     assert load > 30.0
     bed = system.vehicle.params("seabed")
     assert bed is not None
     depths = seabed.depths(bed, q[2], up)
     assert float(bed.stiffness) == pytest.approx(
-        bluerov2.mass * G / (4 * SINK)
+        bluerov2_urbl.mass * G / (4 * SINK)
     )  # 4 points hold m g
     spring = float(bed.stiffness) * np.maximum(depths, 0.0).sum()  # the damper only adds jitter
     assert spring == pytest.approx(load, rel=2e-3)
     # it stands on the bottom plate (0.4 × 0.22 m, 3 mm thick: its 8 corners) and the
     # lower edges of the side plates: on four points or more, no deeper than on four
     assert (depths > 0).sum() >= 4
-    assert 0 < depths.max() <= SINK * load / (bluerov2.mass * G)
+    assert 0 < depths.max() <= SINK * load / (bluerov2_urbl.mass * G)
     assert up[2] > math.cos(math.radians(0.5))  # level
 
 
@@ -148,14 +150,14 @@ def test_no_floor_in_deep_water(bluerov2):
     assert with_water(bluerov2, floor=None).params("seabed") is None
 
 
-def test_the_contact_points_are_the_urdf_collision_shapes(bluerov2):
+def test_the_contact_points_are_the_urdf_collision_shapes(bluerov2_urbl):
     """16 boxes (8 corners each) and 12 cylinders (two rims of RING points) in the URDF;
     the lowest point is the underside of the bottom plate (0.1255 m below the root,
     2.93 mm thick)."""
     from urblc.compile.urdf import RING
 
-    assert bluerov2.params("seabed").points.shape == (16 * 8 + 12 * 2 * RING, 3)
-    lowest = bluerov2.params("seabed").points[:, 2].min()
+    assert bluerov2_urbl.params("seabed").points.shape == (16 * 8 + 12 * 2 * RING, 3)
+    lowest = bluerov2_urbl.params("seabed").points[:, 2].min()
     assert lowest == pytest.approx(-0.12553561387066542 - 0.0029287722586691656 / 2, abs=1e-12)
 
 

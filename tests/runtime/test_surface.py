@@ -54,8 +54,8 @@ def test_heave_at_the_surface_oscillates_with_the_waterplane_stiffness(tmp_path)
     assert np.abs(z).max() == pytest.approx(0.01, rel=1e-3)  # no energy gained or lost
 
 
-def test_the_bluerov2_floats_with_its_weight_of_water_submerged(bluerov2):
-    floating = with_water(bluerov2, surface=0.0)
+def test_the_bluerov2_floats_with_its_weight_of_water_submerged(bluerov2_urbl):
+    floating = with_water(bluerov2_urbl, surface=0.0)
     system = System(floating)
     traj = simulate(
         floating, ConstantSource(np.zeros(6)), 60.0, system=system,

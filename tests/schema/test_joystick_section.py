@@ -362,9 +362,9 @@ def test_the_guide_documents_every_key_and_preset() -> None:
 def custom(tmp_path_factory: pytest.TempPathFactory) -> CompiledVehicle:
     folder = tmp_path_factory.mktemp("custom")
     source = vehicle_path()
-    urdf = (source.parent / "../../urdf/bluerov2.urdf").resolve()
+    urdf = (source.parent / "../../urdf/bluerov2_ballasted.urdf").resolve()
     text = source.read_text(encoding="utf-8").replace(
-        "urdf: ../../urdf/bluerov2.urdf", f"urdf: {urdf}"
+        "urdf: ../../urdf/bluerov2_ballasted.urdf", f"urdf: {urdf}"
     )
     text += "\njoystick:\n  preset: f310-d\n  heave: {gain: 0.5}\n"
     (folder / "vehicle.yaml").write_text(text, encoding="utf-8")

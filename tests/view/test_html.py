@@ -25,24 +25,24 @@ NAMESPACES = {"http://www.w3.org/1999/xhtml"}
 
 
 @pytest.fixture(scope="module")
-def yaw_run(bluerov2, tmp_path_factory):
+def yaw_run(bluerov2_urbl, tmp_path_factory):
     """A short run of the bundled BlueROV2 (yaw profile, 5 s): the trajectory and its CSV."""
-    profile = find_profile(bluerov2, "yaw")
-    source = ProfileSource(profile, bluerov2, bluerov2.run.control_period, 5.0)
-    traj = simulate(bluerov2, source, 5.0)
+    profile = find_profile(bluerov2_urbl, "yaw")
+    source = ProfileSource(profile, bluerov2_urbl, bluerov2_urbl.run.control_period, 5.0)
+    traj = simulate(bluerov2_urbl, source, 5.0)
     path = tmp_path_factory.mktemp("view") / "yaw.csv"
-    write_csv(bluerov2, traj, path)
+    write_csv(bluerov2_urbl, traj, path)
     return traj, path
 
 
 @pytest.fixture(scope="module")
-def design(bluerov2):
-    return design_view(bluerov2)
+def design(bluerov2_urbl):
+    return design_view(bluerov2_urbl)
 
 
 @pytest.fixture(scope="module")
-def playback(bluerov2, yaw_run):
-    return playback_view(bluerov2, yaw_run[1])
+def playback(bluerov2_urbl, yaw_run):
+    return playback_view(bluerov2_urbl, yaw_run[1])
 
 
 def read_table(path):
@@ -102,9 +102,9 @@ def test_write_html_is_atomic_and_complete(bluerov2, tmp_path, design):
 # ------------------------------------------------------------------ the compiled vehicle
 
 
-def test_every_link_and_visual_is_in_the_page(bluerov2, design):
+def test_every_link_and_visual_is_in_the_page(bluerov2_urbl, design):
     data = page_data(design)
-    root, names = urdf_links(bluerov2)
+    root, names = urdf_links(bluerov2_urbl)
     assert [link["name"] for link in data["vehicle"]["links"]] == names
     for link, element in zip(data["vehicle"]["links"], root.iter("link"), strict=True):
         assert len(link["visuals"]) == len(element.findall("visual")), link["name"]
@@ -144,24 +144,27 @@ def test_links_are_placed_as_pinocchio_places_them(bluerov2, design):
     np.testing.assert_allclose(tube["position"], [0, 0, 0.045], atol=1e-9)
 
 
-def test_centres_and_thrusters_are_the_compiled_ones(bluerov2, design):
+def test_centres_and_thrusters_are_the_compiled_ones(bluerov2_urbl, design):
     vehicle = page_data(design)["vehicle"]
-    np.testing.assert_allclose(vehicle["cg"], bluerov2.cg, atol=1e-6)
-    np.testing.assert_allclose(vehicle["cb"], bluerov2.cb, atol=1e-6)
-    assert vehicle["mass"] == pytest.approx(bluerov2.mass)
-    assert vehicle["net_buoyancy"] == pytest.approx(bluerov2.net_buoyancy)
-    assert len(vehicle["thrusters"]) == len(bluerov2.thruster_names) == 6
-    assert [t["name"] for t in vehicle["thrusters"]] == bluerov2.thruster_names
+    np.testing.assert_allclose(vehicle["cg"], bluerov2_urbl.cg, atol=1e-6)
+    np.testing.assert_allclose(vehicle["cb"], bluerov2_urbl.cb, atol=1e-6)
+    assert vehicle["mass"] == pytest.approx(bluerov2_urbl.mass)
+    assert vehicle["net_buoyancy"] == pytest.approx(bluerov2_urbl.net_buoyancy)
+    assert len(vehicle["thrusters"]) == len(bluerov2_urbl.thruster_names) == 6
+    assert [t["name"] for t in vehicle["thrusters"]] == bluerov2_urbl.thruster_names
     for t, axis, pos in zip(
-        vehicle["thrusters"], bluerov2.thruster_axes, bluerov2.thruster_positions, strict=True
+        vehicle["thrusters"],
+        bluerov2_urbl.thruster_axes,
+        bluerov2_urbl.thruster_positions,
+        strict=True,
     ):
         np.testing.assert_allclose(t["axis"], axis, atol=1e-9)
         np.testing.assert_allclose(t["position"], pos, atol=1e-6)
 
 
-def test_an_artifact_views_the_same_vehicle_as_its_overlay(bluerov2, tmp_path, design):
+def test_an_artifact_views_the_same_vehicle_as_its_overlay(bluerov2_urbl, tmp_path, design):
     path = tmp_path / "rov.urblc"
-    save(bluerov2, path)
+    save(bluerov2_urbl, path)
     assert page_data(design_view(load(path))) == page_data(design)
 
 

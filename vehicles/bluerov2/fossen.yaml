@@ -1,6 +1,7 @@
-# BlueROV2 with Fossen's hydrodynamics: the same vehicle as vehicle.yaml (URDF, parts,
-# masses, buoyancy and its centre, thrusters), with the paper's field drag replaced by the
-# published Fossen set (added mass, linear and quadratic damping).
+# BlueROV2 with Fossen's hydrodynamics: the same ballasted kit as vehicle.yaml (URDF, parts,
+# masses, buoyancy and its centre, thrusters), with Wu's published Fossen set as he gives it
+# (added mass, linear and quadratic damping), none of it scaled: full forward demand gives
+# 1.78 m/s here (vehicle.yaml scales his quadratic drag to the published 1.5 m/s).
 #
 # Source of the coefficients: C.-J. Wu, "6-DoF Modelling and Control of a Remotely Operated
 # Vehicle", Flinders University (2018), as used by the MIT-licensed Robotic-Decision-Making-Lab
@@ -8,13 +9,20 @@
 # (x forward, y starboard, z down), e.g. X_u̇ = −5.50 kg; here the positive matrices of
 # Fossen's equation M_A ν̇ + C_A ν + D ν, with `frame: frd`, so that urblc converts the
 # axes (T = diag(1, −1, −1, 1, −1, −1); the diagonal sets are unchanged by it).
-# The coefficients are taken at the centre of gravity, `point` (x, y, z = 0.07, 0, 5.77 mm
-# of this URDF, from `urblc build vehicles/bluerov2/vehicle.yaml`).
-# Weight, buoyancy and the restoring moment (BG = 20 mm) come from the parts, as in
+# The coefficients are taken at the centre of gravity, `point` (x, y, z = 0.06, 0, 2.02 mm
+# of this URDF, from `urblc build vehicles/bluerov2/fossen.yaml --json`).
+# Weight, buoyancy and the restoring moment (BG = 25 mm) come from the parts, as in
 # vehicle.yaml: Wu's own set has 10.0 kg, 98.1 N weight, 100.06 N buoyancy and CB = CG.
+#
+# Coriolis (C_A(ν_r) ν_r) is off. With it, the Munk moment (Z_ẇ − X_u̇) u w of Wu's added
+# masses is a pitch stiffness of −(14.6 − 5.5) u² N·m/rad against the righting moment
+# m g BG = 2.77 N·m/rad: statically unstable above u = √(2.77 / 9.1) = 0.55 m/s, so full
+# forward flight loops in pitch within 2 s (tests/models/test_fossen_munk.py shows both sides
+# of that speed). A real open frame sheds the flow that would carry that moment, and Wu's set
+# was identified without it. Set `coriolis: true` to study it (it is the schema's default).
 name: bluerov2-fossen
-description: BlueROV2 (standard, 6 thrusters), Fossen hydrodynamics of Wu (2018)
-urdf: ../../urdf/bluerov2.urdf
+description: BlueROV2 (standard, 6 thrusters), ballasted kit, Fossen hydrodynamics of Wu (2018)
+urdf: ../../urdf/bluerov2_ballasted.urdf
 profiles: profiles
 
 water:
@@ -26,7 +34,7 @@ water:
 fossen:
   frame: frd
   coriolis: false
-  point: [0.0000679, 0.0, 0.00577]   # [m] the centre of gravity, root frame (FLU)
+  point: [0.0000647, 0.0, 0.00202]   # [m] the centre of gravity, root frame (FLU)
   #               X_u̇    Y_v̇    Z_ẇ    K_ṗ   M_q̇   N_ṙ   (negated)
   added_mass:     [5.50, 12.70, 14.60, 0.12, 0.12, 0.12]   # [kg, kg·m²]
   #               X_u    Y_v    Z_w    K_p   M_q   N_r   (negated)
@@ -50,7 +58,7 @@ links:
   top_plate_front_right: {density: 970.0}
   top_plate_rear_left: {density: 970.0}
   top_plate_rear_right: {density: 970.0}
-  # fairing + polyurethane foam
+  # fairing + polyurethane foam (the kit's blocks: 0.178 kg each)
   fairing_front_left: {density: 288.0}
   fairing_front_right: {density: 288.0}
   fairing_rear_left: {density: 288.0}
@@ -58,12 +66,14 @@ links:
   # enclosures
   electronics_enclosure: {density: 925.0}
   battery_enclosure: {density: 830.0}
-  # lead ballast, 11.34 g/cm³
+  # lead ballast, 11.34 g/cm³: seven 0.2 kg weights on the bottom plate
   ballast_1: {density: 11340.0}
   ballast_2: {density: 11340.0}
   ballast_3: {density: 11340.0}
   ballast_4: {density: 11340.0}
   ballast_5: {density: 11340.0}
+  ballast_6: {density: 11340.0}
+  ballast_7: {density: 11340.0}
   # lights
   lumen_1: {density: 1000.0}
   lumen_2: {density: 1000.0}

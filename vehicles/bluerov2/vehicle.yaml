@@ -1,43 +1,36 @@
-# BlueROV2 (Blue Robotics), built from its parts as the URBL paper builds it.
+# BlueROV2 (Blue Robotics, standard frame) as it is flown: the default vehicle.
 #
-# Sources
-#   masses, densities ........ paper Appendix A ("Developing a Framework for Modeling Underwater
-#                              Vehicles in Modelica"); counts as in the URBL template: 4 top
-#                              plates each with its fairing + foam, 4 lumens, 6 thrusters, plus
-#                              5 lead ballast weights (one is listed; the kit ships several) so
-#                              that the vehicle is slightly positively buoyant (+0.19 kg).
-#   geometry, thruster poses . public Gazebo BlueROV2 models (see urdf/bluerov2.urdf, generated
-#                              by tools/make_bluerov2_urdf.py); numbering of the paper's Fig. 9.
-#   T200 motor/propeller ..... preset t200 (urblc/data/thrusters.yaml, docs/thrusters.md): the
-#                              paper's motor + propeller model (section 2.3) extended with a
-#                              quadratic propeller torque k_q ω|ω|, a reverse-thrust factor and the
-#                              ESC's dead band, least-squares fitted to Blue Robotics' 16 V
-#                              bollard data (rpm, current and thrust together; rms residuals
-#                              < 1 % of full scale); it predicts 3.5 kgf at 12 V and 7.2 kgf at
-#                              20 V (Blue Robotics: 3.7 and 6.7). Supplied here at 14.8 V (a 4S
-#                              battery, as URBL). Rotor + propeller inertia 1.5e-5 kg·m²
-#                              (estimated; URBL's 1e-6 is a placeholder). The paper's form with
-#                              hand-scaled constants is preset t200-scaled; URBL's own T200 record
-#                              (k = 1 V·s/rad, k_r = 1 m, k_loss = 1: the rotor spins at 12 rad/s
-#                              and its load torques are ~30 times a real T200's) is t200-urbl.
-#   drag ..................... areas: mean of each part's three projected areas (from its
-#                              shape). ν = 115 N·s/m³ for every part, chosen so that the vehicle's
-#                              aggregated translational damping (ν·ΣA ≈ 31 N·s/m) equals the
-#                              secant at 1.5 m/s of Wu (2018)'s surge damping, X_u + X_u|u|·1.5 m/s
-#                              = 4.03 + 27.3 N·s/m. URBL's own ν/A values describe its
-#                              schematic 1 m frame and give ~2.5 N·s/m.
-#   rotational drag k ........ 0.1 N·m·s/rad per part (28 parts), so that with the lever arms of
-#                              the translational drag (≈ 0.4 N·m·s/rad) the yaw damping is
-#                              ≈ 3.2 N·m·s/rad, the secant at 2 rad/s of Wu (2018)'s
-#                              N_r + N_r|r|·2 rad/s = 0.07 + 3.1. URBL uses k = 10000 on the top
-#                              plates and enclosures, which freezes rotation (20 µs).
-#   thruster axes ............ paper Fig. 9 numbering; horizontal axes as in its Fig. 12 (diagonal
-#                              pairs 1/4 and 2/3 parallel: the X of the vectored frame), motor
-#                              direction −1 on 2, 4 and 5 as in URBL, so that the propellers'
-#                              reaction torques cancel in surge, sway and heave.
+# Built from its parts like the URBL paper's model (bluerov2/urbl), with the ballast and foam of
+# the real kit and hydrodynamics whose speed dependence is right. Every number's source:
+#   masses, densities ........ paper Appendix A, as bluerov2/urbl, except the kit's trim
+#                              (urdf/bluerov2_ballasted.urdf, tools/make_bluerov2_urdf.py):
+#                              foam blocks of 0.178 kg so that the vehicle without ballast is
+#                              1.4 kgf buoyant, and seven 0.2 kg lead weights on the bottom plate
+#                              (Blue Robotics staff, on their forum: about 1.4 kgf buoyant without
+#                              ballast, 11-12 kg in air with ballast and battery). Result: 11.04 kg,
+#                              +0.13 kgf buoyant (it surfaces if the power fails, as pilots trim it),
+#                              centre of buoyancy 25 mm above the centre of gravity.
+#   geometry, thruster poses . public Gazebo BlueROV2 models, as bluerov2/urbl.
+#   T200 ..................... preset t200 on a 4S battery (14.8 V), as bluerov2/urbl.
+#   linear drag .............. the paper's field drag per part (eq. 2, at each part's centre),
+#                              ν = 15 N·s/m³ on each part's mean projected area, so that the
+#                              summed translational damping (ν·ΣA = 4.1 N·s/m) is Wu (2018)'s
+#                              identified X_u = 4.03 N·s/m; its lever arms give the rotational
+#                              damping (0.068, 0.047, 0.074) N·m·s/rad, Wu's K_p = M_q = N_r = 0.07,
+#                              so no rotational drag k is added.
+#   added mass ............... Wu (2018) (see fossen.yaml for the reference and the FRD axes).
+#   quadratic drag ........... Wu (2018)'s X_u|u|, Y_v|v|, Z_w|w| scaled by 1.6 (his ratios kept),
+#                              so that full forward demand gives 1.50 m/s, Blue Robotics' published
+#                              top speed of the standard BlueROV2 (1.5 m/s, 3 knots); with Wu's own
+#                              values it reaches 1.78 m/s. Rotational K_p|p| etc. as Wu (1.55).
+#                              Lumped at the frame centre (the origin: the centre of a frame that is
+#                              symmetric top to bottom, level with the horizontal thrusters).
+#   Coriolis ................. off: see fossen.yaml (with Wu's added masses the Munk moment
+#                              (Z_ẇ − X_u̇) u w outgrows the hydrostatic righting moment above
+#                              0.55 m/s, and no open-loop forward flight stays level).
 name: bluerov2
-description: BlueROV2 (standard, 6 thrusters) from the URBL paper's parts
-urdf: ../../urdf/bluerov2.urdf
+description: BlueROV2 (standard, 6 thrusters) as flown, ballasted kit, drag to its top speed
+urdf: ../../urdf/bluerov2_ballasted.urdf
 profiles: profiles
 
 water:
@@ -46,10 +39,19 @@ water:
   surface: 0.0      # [m] the free surface is the world's z = 0 ...
   depth: 30.0       # [m] ... over a sea floor 30 m down (a harbour; null: no floor)
 
+fossen:
+  frame: frd
+  coriolis: false
+  point: [0.0, 0.0, 0.0]   # [m] the frame centre, root frame (FLU)
+  #               X_u̇    Y_v̇    Z_ẇ    K_ṗ   M_q̇   N_ṙ   (negated; Wu 2018)
+  added_mass:     [5.50, 12.70, 14.60, 0.12, 0.12, 0.12]   # [kg, kg·m²]
+  #               X_u|u| Y_v|v| Z_w|w| (Wu's × 1.6)  K_p|p| M_q|q| N_r|r| (Wu's)
+  quadratic_damping: [29.09, 34.66, 59.18, 1.55, 1.55, 1.55]  # [N·s²/m², N·m·s²/rad²]
+  # linear damping: the parts' field drag (defaults.link)
+
 defaults:
   link:
-    drag_coefficient: 115.0  # ν [N·s/m³]
-    rotational_drag: 0.1     # k [N·m·s/rad]
+    drag_coefficient: 15.0   # ν [N·s/m³]: ν·ΣA = Wu's X_u (see above)
   thruster:
     direction: 1
     preset: t200             # the fitted T200 (urblc/data/thrusters.yaml)
@@ -64,7 +66,7 @@ links:
   top_plate_front_right: {density: 970.0, drag_area: 0.0048}
   top_plate_rear_left: {density: 970.0, drag_area: 0.0048}
   top_plate_rear_right: {density: 970.0, drag_area: 0.0048}
-  # fairing + polyurethane foam
+  # fairing + polyurethane foam (the kit's blocks: 0.178 kg each)
   fairing_front_left: {density: 288.0, drag_area: 0.0073}
   fairing_front_right: {density: 288.0, drag_area: 0.0073}
   fairing_rear_left: {density: 288.0, drag_area: 0.0073}
@@ -72,12 +74,14 @@ links:
   # enclosures
   electronics_enclosure: {density: 925.0, drag_area: 0.0296}
   battery_enclosure: {density: 830.0, drag_area: 0.0211}
-  # lead ballast, 11.34 g/cm³
+  # lead ballast, 11.34 g/cm³: seven 0.2 kg weights on the bottom plate
   ballast_1: {density: 11340.0, drag_area: 0.0008}
   ballast_2: {density: 11340.0, drag_area: 0.0008}
   ballast_3: {density: 11340.0, drag_area: 0.0008}
   ballast_4: {density: 11340.0, drag_area: 0.0008}
   ballast_5: {density: 11340.0, drag_area: 0.0008}
+  ballast_6: {density: 11340.0, drag_area: 0.0008}
+  ballast_7: {density: 11340.0, drag_area: 0.0008}
   # lights
   lumen_1: {density: 1000.0, drag_area: 0.0010}
   lumen_2: {density: 1000.0, drag_area: 0.0010}
