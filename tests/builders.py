@@ -113,23 +113,21 @@ KEEP = object()
 
 
 def with_water(vehicle, surface=KEEP, floor=KEEP, current=KEEP, fossen=KEEP):
-    """The vehicle in other water: a surface or floor height [m] (None: none), a current
+    """The vehicle in other water: a surface or floor height [m] (None: none; a surface
+    moves one the vehicle was compiled with, whose shapes it keeps), a current
     [m/s] ((3,) or rows [t, vx, vy, vz]; None: still), Fossen ``Params`` (None: none)."""
     import dataclasses
 
     from urblc.models import current as current_model
     from urblc.models import registered, seabed
-    from urblc.models import surface as surface_model
     from urblc.models.base import CompiledModel
 
     present = {m.name: m.params for m in vehicle.models}
     if surface is not KEEP:
+        old_surface = present.get("surface")
+        assert surface is None or old_surface is not None, "compile it with a surface first"
         present["surface"] = (
-            None
-            if surface is None
-            else surface_model.surface_params(
-                vehicle.links, vehicle.fluid_density, vehicle.gravity, surface
-            )
+            None if surface is None else old_surface._replace(level=np.array(float(surface)))
         )
     if floor is not KEEP:
         old = present.get("seabed")

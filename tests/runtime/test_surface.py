@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from builders import cube, with_water
+from builders import REPO, cube, with_water
 
 from urblc.models import surface
 from urblc.runtime.commands import ConstantSource
@@ -54,20 +54,70 @@ def test_heave_at_the_surface_oscillates_with_the_waterplane_stiffness(tmp_path)
     assert np.abs(z).max() == pytest.approx(0.01, rel=1e-3)  # no energy gained or lost
 
 
-def test_the_bluerov2_floats_with_its_weight_of_water_submerged(bluerov2_urbl):
-    floating = with_water(bluerov2_urbl, surface=0.0)
-    system = System(floating)
+def _trimesh_draft(vehicle, urdf, q) -> float:
+    """Archimedes by an independent path: trimesh meshes of the URDF's collision shapes
+    (cylinders as 512-gons, area-matched), placed at the pose q, sliced by the water plane;
+    the root height at which they displace the vehicle's mass of water."""
+    import pinocchio as pin
+    import trimesh
+    from scipy.optimize import brentq
+
+    from urblc.compile.urdf import read_urdf
+    from urblc.runtime.dynamics import System
+
+    info = read_urdf(urdf)
+    model = System(vehicle).model
+    sections = 512
+    meshes = []
+    for name, shapes in info.shapes.items():
+        X = model.frames[model.getFrameId(name, pin.FrameType.BODY)].placement.homogeneous
+        for shape in shapes:
+            if shape.kind == "box":
+                mesh = trimesh.creation.box(extents=shape.size)
+            else:
+                r, length = shape.size
+                scale = np.sqrt(2 * np.pi / sections / np.sin(2 * np.pi / sections))
+                mesh = trimesh.creation.cylinder(r * scale, length, sections=sections)
+            mesh.apply_transform(X @ shape.pose)
+            meshes.append(mesh)
+    rotation = pin.Quaternion(q[6], q[3], q[4], q[5]).toRotationMatrix()
+    world = np.eye(4)
+    world[:3, :3] = rotation
+    placed = [m.copy().apply_transform(world) for m in meshes]
+
+    def displaced(height: float) -> float:
+        volume = 0.0
+        for mesh in placed:
+            low, high = mesh.bounds[:, 2] + height
+            if high <= 0.0:
+                volume += mesh.volume
+            elif low < 0.0:
+                cut = trimesh.intersections.slice_mesh_plane(
+                    mesh, plane_normal=[0, 0, -1], plane_origin=[0, 0, -height], cap=True
+                )
+                volume += cut.volume
+        return volume - vehicle.mass / RHO
+
+    return brentq(displaced, -0.3, 0.3, xtol=1e-7)
+
+
+def test_the_bluerov2_floats_at_the_draft_of_its_collision_shapes(bluerov2):
+    """Surfaced and at rest, its root sits within 1 mm of where Archimedes puts it for its
+    real shapes (boxes and cylinders), with only its top plates out of the water."""
+    system = System(bluerov2)
     traj = simulate(
-        floating, ConstantSource(np.zeros(6)), 60.0, system=system,
-        position=np.array([0.0, 0.0, -1.0]),
+        bluerov2, ConstantSource(np.zeros(6)), 90.0, system=system,
+        position=np.array([0.0, 0.0, -0.3]),
     )  # fmt: skip
     q = traj.q[-1]
-    fractions = surface.fractions(floating.params("surface"), q[2], system.up_in_body(q))
-    volumes = np.array([link.volume for link in floating.links])
-    submerged = float(fractions @ volumes)
-    assert submerged == pytest.approx(floating.mass / RHO, rel=1e-4)  # Archimedes
-    assert fractions.min() > 0 and fractions.max() == 1.0  # the top parts are out
-    assert abs(traj.y[-1, 2]) < 1e-3
+    assert abs(traj.y[-1, 2]) < 1e-3  # at rest
+    lift, _ = surface.submerged(bluerov2.params("surface"), q[2], system.up_in_body(q))
+    assert lift == pytest.approx(bluerov2.mass * G, rel=1e-4)  # its weight of water
+    urdf = REPO / "urdf" / "bluerov2_ballasted.urdf"
+    assert q[2] == pytest.approx(_trimesh_draft(bluerov2, urdf, q), abs=1e-3)
+    # +0.13 kgf of reserve: only the top plates (8.2 mm thick, their top face 0.127 m above
+    # the root) break the surface, by 0.13 L over their 0.0504 m² (2.5 mm)
+    assert q[2] + 0.127 == pytest.approx(0.13e-3 / 0.0504, abs=0.5e-3)
 
 
 def test_the_surface_survives_the_build_artifact(bluerov2, tmp_path):

@@ -25,6 +25,15 @@ class LinkInertial:
 
 
 @dataclass(frozen=True)
+class CollisionShape:
+    """One URDF <collision> primitive, posed in its link's frame."""
+
+    kind: str  # "box", "cylinder" or "sphere"
+    size: tuple[float, ...]  # box: its 3 edges; cylinder: (radius, length); sphere: (radius,)
+    pose: np.ndarray  # 4×4 placement in the link frame (a cylinder's axis is its local z)
+
+
+@dataclass(frozen=True)
 class UrdfInfo:
     """What the compiler needs from the URDF text."""
 
@@ -35,6 +44,8 @@ class UrdfInfo:
     links: dict[str, LinkInertial]
     # per link, points of its <collision> shapes in the link frame [m] (see ``shape_points``)
     collisions: dict[str, np.ndarray] = field(default_factory=dict)
+    # per link, its <collision> primitives (meshes left out: their shapes need the mesh files)
+    shapes: dict[str, list[CollisionShape]] = field(default_factory=dict)
 
 
 RING = 8  # points on each end circle of a cylinder
@@ -58,6 +69,18 @@ def shape_points(geometry) -> np.ndarray | None:
     if geometry.sphere is not None:
         r = float(geometry.sphere.radius)
         return np.vstack((r * np.eye(3), -r * np.eye(3)))
+    return None
+
+
+def collision_shape(geometry, pose: np.ndarray) -> CollisionShape | None:
+    """The primitive of one <collision> geometry; None for a mesh."""
+    if geometry.box is not None:
+        return CollisionShape("box", tuple(float(x) for x in geometry.box.size), pose)
+    if geometry.cylinder is not None:
+        size = (float(geometry.cylinder.radius), float(geometry.cylinder.length))
+        return CollisionShape("cylinder", size, pose)
+    if geometry.sphere is not None:
+        return CollisionShape("sphere", (float(geometry.sphere.radius),), pose)
     return None
 
 
@@ -117,6 +140,7 @@ def read_urdf(path: Path) -> UrdfInfo:
         raise SpecError(path, None, f"URDF must have exactly one root link, found {roots}")
     links: dict[str, LinkInertial] = {}
     collisions: dict[str, np.ndarray] = {}
+    shapes: dict[str, list[CollisionShape]] = {}
     for link in robot.links:
         if link.inertial is None:
             links[link.name] = LinkInertial(0.0, np.zeros(3))
@@ -125,13 +149,16 @@ def read_urdf(path: Path) -> UrdfInfo:
             links[link.name] = LinkInertial(float(link.inertial.mass), np.array(origin[:3, 3]))
         points = []
         for collision in link.collisions:
+            pose = np.eye(4) if collision.origin is None else np.asarray(collision.origin)
             local = shape_points(collision.geometry)
             if local is not None:
-                pose = np.eye(4) if collision.origin is None else collision.origin
                 points.append(local @ pose[:3, :3].T + pose[:3, 3])
+            shape = collision_shape(collision.geometry, pose)
+            if shape is not None:
+                shapes.setdefault(link.name, []).append(shape)
         if points:
             collisions[link.name] = np.vstack(points)
-    return UrdfInfo(path, text, robot.name, roots[0], links, collisions)
+    return UrdfInfo(path, text, robot.name, roots[0], links, collisions, shapes)
 
 
 def _check_structure(path: Path, root) -> None:

@@ -1,15 +1,25 @@
-"""A free surface: each link's buoyancy scales with the fraction of it under water.
+"""A free surface: each link's buoyancy is that of the part of its shape under water.
 
-Each link is taken as a cube of its own volume (height h = V^(1/3)) centred on its centre
-of buoyancy, level with the water: the submerged fraction of a link whose centre of
-buoyancy is at world height z is clip((z_s − z)/h + 1/2, 0, 1). So a buoyant vehicle
-surfaces and floats at the waterline where the submerged volume's buoyancy equals its
-weight, instead of rising forever. The centre of buoyancy of each link stays where it is
-(the paper's point model); drag and propellers are unchanged above the surface.
+A link's shape is its URDF collision primitives (boxes, cylinders, spheres), whose exact
+submerged volume and centre of buoyancy ``urblc.models.immersion`` computes for any attitude
+and height, so the waterplane area, and with it the heave, roll and pitch stiffness at the
+surface, is that of the real shapes. Two conventions keep the shapes and the field agree
+when the link is fully under water (where this model adds nothing):
+
+* the shapes' buoyancy is scaled to the link's own volume (``links.*.density`` or
+  ``volume``): each shape's lift per submerged m³ is ρ g V_link / V_shapes (the bundled URDF
+  sizes its primitives to V_link, so the factor is 1); a link's shapes are taken as disjoint;
+* the shapes are moved so that their centroid is the link's centre of buoyancy (the URDF's
+  centroid for homogeneous parts, so they do not move; a ``center_of_buoyancy`` key moves them).
+
+A link without collision primitives (no <collision>, or a mesh) is a cube of its own volume
+(side h = V^(1/3)) centred on its centre of buoyancy, level with the water, as before: its
+submerged fraction is clip((z_s − z)/h + 1/2, 0, 1) and its buoyancy stays at the centre of
+buoyancy (the paper's point model).
 
 The field's K keeps the buoyancy of the whole vehicle submerged; this model adds what the
-links above water lose, −ρ V_i g (1 − fraction_i) at b_i, and costs nothing while the
-vehicle is out of the surface's reach (every link's cube under water).
+links above water lose, (lift under water − lift fully submerged) along world up, and costs
+nothing while the vehicle is out of the surface's reach (every shape under water).
 """
 
 from __future__ import annotations
@@ -19,6 +29,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
+from urblc.models import immersion
 from urblc.models.base import CompileContext, ForceModel, ModelSummary, Section, expect_shapes
 
 if TYPE_CHECKING:
@@ -37,51 +48,149 @@ def keys() -> type[Frozen]:
 
         surface: Number | None = Field(
             None,
-            description="height z of the free surface in the world [m]; buoyancy scales with "
-            "each link's submerged fraction; null: deep water, always fully submerged",
+            description="height z of the free surface in the world [m]; buoyancy is that of "
+            "the part of each link's collision shapes under water; null: deep water, always "
+            "fully submerged",
         )
 
     return SurfaceSection
 
 
 class Params(NamedTuple):
-    """The surface's arrays (k links that displace water)."""
+    """The surface's arrays: the shapes in the root frame and their lift per m³ [N/m³]."""
 
     level: np.ndarray  # () [m] world height z_s of the surface
-    lift: np.ndarray  # (k,) [N] each link's buoyancy fully submerged, ρ V g
-    cob: np.ndarray  # (k, 3) [m] centres of buoyancy, root frame
-    height: np.ndarray  # (k,) [m] the side of each link's cube, V^(1/3)
-    reach: np.ndarray  # () [m] the root deeper than this under z_s: every cube submerged
+    full: np.ndarray  # (4,) [N, N·m] lift fully submerged, Σ f, and its moment Σ f b
+    triangles: np.ndarray  # (T, 3, 3) [m] the boxes' surfaces, counter-clockwise outward
+    triangle_lift: np.ndarray  # (T,) [N/m³] lift per submerged m³ of each triangle's box
+    cylinder_centre: np.ndarray  # (C, 3) [m]
+    cylinder_axis: np.ndarray  # (C, 3) unit
+    cylinder_size: np.ndarray  # (C, 2) [m] radius, length
+    cylinder_lift: np.ndarray  # (C,) [N/m³]
+    sphere_centre: np.ndarray  # (S, 3) [m]
+    sphere_radius: np.ndarray  # (S,) [m]
+    sphere_lift: np.ndarray  # (S,) [N/m³]
+    cube_centre: np.ndarray  # (K, 3) [m] links without primitives: their centres of buoyancy
+    cube_side: np.ndarray  # (K,) [m] the side of each cube, V^(1/3)
+    cube_lift: np.ndarray  # (K,) [N] each cube's lift fully submerged, ρ V g
+    reach: np.ndarray  # () [m] the root deeper than this under z_s: every shape submerged
 
 
 def compile_surface(ctx: CompileContext) -> Params | None:
-    """The links' cubes under a surface at ``water.surface``; None in deep water."""
+    """The links' shapes under a surface at ``water.surface``; None in deep water."""
+    import pinocchio as pin
+
     level = ctx.sections["surface"].surface
     if level is None:
         return None
-    return surface_params(ctx.links, ctx.fluid_density, ctx.gravity, level)
+    placed = {}
+    for link in ctx.links:
+        if link.volume > 0 and ctx.info.shapes.get(link.name):
+            X = ctx.model.frames[ctx.model.getFrameId(link.name, pin.FrameType.BODY)].placement
+            placed[link.name] = [
+                (shape.kind, shape.size, X.homogeneous @ shape.pose)
+                for shape in ctx.info.shapes[link.name]
+            ]
+    return surface_params(ctx.links, placed, ctx.fluid_density, ctx.gravity, level)
 
 
-def surface_params(links, fluid_density: float, gravity: float, level: float) -> Params:
-    """The cubes of ``links`` (``LinkField``) under a surface at world height ``level``."""
-    links = [link for link in links if link.volume > 0]
-    volumes = np.array([link.volume for link in links])
-    cob = np.array([link.cob for link in links]).reshape(len(links), 3)
-    height = np.cbrt(volumes)
-    reach = float(np.max(np.linalg.norm(cob, axis=1) + 0.5 * height, initial=0.0))
+def _volume(kind: str, size: tuple[float, ...]) -> float:
+    if kind == "box":
+        return float(np.prod(size))
+    if kind == "cylinder":
+        return float(np.pi * size[0] ** 2 * size[1])
+    return float(4.0 / 3.0 * np.pi * size[0] ** 3)
+
+
+def surface_params(links, shapes, fluid_density: float, gravity: float, level: float) -> Params:
+    """The surface at world height ``level`` over ``links`` (``LinkField``).
+
+    ``shapes[name]``: a link's primitives as (kind, size, 4×4 pose in the root frame); the
+    links not in ``shapes`` are cubes.
+    """
+    tris, tri_lift, cyl, cyl_lift, sph, sph_lift, cubes = [], [], [], [], [], [], []
+    for link in links:
+        if link.volume <= 0:
+            continue
+        lift = fluid_density * gravity * link.volume
+        if link.name not in shapes:
+            cubes.append((link.cob, np.cbrt(link.volume), lift))
+            continue
+        own = shapes[link.name]
+        volumes = np.array([_volume(kind, size) for kind, size, _ in own])
+        centroid = sum(v * pose[:3, 3] for v, (_, _, pose) in zip(volumes, own, strict=True))
+        shift = link.cob - centroid / volumes.sum()  # the shapes' centroid onto the cob
+        per_m3 = lift / volumes.sum()
+        for kind, size, pose in own:
+            rotation, centre = pose[:3, :3], pose[:3, 3] + shift
+            if kind == "box":
+                tris.append(immersion.box_triangles(np.array(size), rotation, centre))
+                tri_lift.append(np.full(12, per_m3))
+            elif kind == "cylinder":
+                cyl.append((centre, rotation[:, 2], size))
+                cyl_lift.append(per_m3)
+            else:
+                sph.append((centre, size[0]))
+                sph_lift.append(per_m3)
+    full_lift = sum(fluid_density * gravity * link.volume for link in links if link.volume > 0)
+    full_moment = sum(
+        (fluid_density * gravity * link.volume * link.cob for link in links if link.volume > 0),
+        np.zeros(3),
+    )
+    triangles = np.concatenate(tris) if tris else np.zeros((0, 3, 3))
+    reach = max(
+        float(np.max(np.linalg.norm(triangles.reshape(-1, 3), axis=1), initial=0.0)),
+        max(np.linalg.norm(c) + np.hypot(s[0], 0.5 * s[1]) for c, _, s in cyl) if cyl else 0.0,
+        max(np.linalg.norm(c) + r for c, r in sph) if sph else 0.0,
+        max(np.linalg.norm(c) + 0.5 * np.sqrt(3) * h for c, h, _ in cubes) if cubes else 0.0,
+    )
     return Params(
         level=np.array(float(level)),
-        lift=fluid_density * gravity * volumes,
-        cob=cob,
-        height=height,
+        full=np.array([float(full_lift), *np.asarray(full_moment, dtype=float)]),
+        triangles=triangles,
+        triangle_lift=np.concatenate(tri_lift) if tri_lift else np.zeros(0),
+        cylinder_centre=np.array([c for c, _, _ in cyl]).reshape(len(cyl), 3),
+        cylinder_axis=np.array([a for _, a, _ in cyl]).reshape(len(cyl), 3),
+        cylinder_size=np.array([s for _, _, s in cyl], dtype=float).reshape(len(cyl), 2),
+        cylinder_lift=np.array(cyl_lift, dtype=float),
+        sphere_centre=np.array([c for c, _ in sph]).reshape(len(sph), 3),
+        sphere_radius=np.array([r for _, r in sph], dtype=float),
+        sphere_lift=np.array(sph_lift, dtype=float),
+        cube_centre=np.array([c for c, _, _ in cubes]).reshape(len(cubes), 3),
+        cube_side=np.array([h for _, h, _ in cubes], dtype=float),
+        cube_lift=np.array([f for _, _, f in cubes], dtype=float),
         reach=np.array(reach),
     )
 
 
+def submerged(p: Params, height: float, up: np.ndarray) -> tuple[float, np.ndarray]:
+    """Lift under water [N] and its moment Σ f b [N·m] (root frame), root at ``height``."""
+    ell = float(p.level) - height  # body points x with up·x <= ell are under water
+    lift, moment = 0.0, np.zeros(3)
+    if len(p.triangles):
+        vol, mom = immersion.triangles_below(p.triangles, up, ell)
+        lift += float(p.triangle_lift @ vol)
+        moment += p.triangle_lift @ mom
+    if len(p.cylinder_lift):
+        r, length = p.cylinder_size[:, 0], p.cylinder_size[:, 1]
+        vol, mom = immersion.cylinders_below(p.cylinder_centre, p.cylinder_axis, r, length, up, ell)
+        lift += float(p.cylinder_lift @ vol)
+        moment += p.cylinder_lift @ mom
+    if len(p.sphere_lift):
+        vol, mom = immersion.spheres_below(p.sphere_centre, p.sphere_radius, up, ell)
+        lift += float(p.sphere_lift @ vol)
+        moment += p.sphere_lift @ mom
+    if len(p.cube_lift):
+        f = p.cube_lift * fractions(p, height, up)
+        lift += float(f.sum())
+        moment += f @ p.cube_centre
+    return lift, moment
+
+
 def fractions(p: Params, height: float, up: np.ndarray) -> np.ndarray:
-    """Submerged fraction of each link with the root at world height ``height`` [m]."""
-    z = height + p.cob @ up  # world height of each centre of buoyancy
-    return np.clip((float(p.level) - z) / p.height + 0.5, 0.0, 1.0)
+    """Submerged fraction of each cube (links without primitives), root at ``height`` [m]."""
+    z = height + p.cube_centre @ up  # world height of each centre of buoyancy
+    return np.clip((float(p.level) - z) / p.cube_side + 0.5, 0.0, 1.0)
 
 
 def wrench(p: Params, q, nu, rel, up, flow, out: np.ndarray) -> bool:
@@ -89,9 +198,9 @@ def wrench(p: Params, q, nu, rel, up, flow, out: np.ndarray) -> bool:
     height = float(q[2])
     if height + float(p.reach) <= float(p.level):
         return False
-    lift = p.lift * (fractions(p, height, up) - 1.0)  # ≤ 0
-    total = float(lift.sum())
-    mx, my, mz = (lift @ p.cob).tolist()  # Σ f_i b_i: the torque is m × e
+    lift, moment = submerged(p, height, up)
+    total = lift - float(p.full[0])  # ≤ 0
+    mx, my, mz = (moment - p.full[1:]).tolist()  # Σ f_i b_i: the torque is m × e
     ex, ey, ez = up.tolist()
     out[0] = total * ex
     out[1] = total * ey
@@ -103,18 +212,42 @@ def wrench(p: Params, q, nu, rel, up, flow, out: np.ndarray) -> bool:
 
 
 def check(p: Params) -> None:
-    """One cube per link: lift, cob and height agree."""
-    k = len(p.lift)
-    shapes = {"level": (), "lift": (k,), "cob": (k, 3), "height": (k,), "reach": ()}
+    """The shapes' arrays agree in length."""
+    t, c, s, k = len(p.triangle_lift), len(p.cylinder_lift), len(p.sphere_lift), len(p.cube_lift)
+    shapes = {
+        "level": (),
+        "full": (4,),
+        "triangles": (t, 3, 3),
+        "cylinder_centre": (c, 3),
+        "cylinder_axis": (c, 3),
+        "cylinder_size": (c, 2),
+        "sphere_centre": (s, 3),
+        "sphere_radius": (s,),
+        "cube_centre": (k, 3),
+        "cube_side": (k,),
+        "reach": (),
+    }
     expect_shapes("surface", p, shapes)
 
 
 def summary(p: Params | None, vehicle: Any) -> ModelSummary:
-    """Where the surface is."""
+    """Where the surface is, and what the vehicle's shapes are made of."""
     if p is None:
         return ModelSummary(json={"surface_m": None}, water=["no surface (deep water)"])
     level = float(p.level)
-    return ModelSummary(json={"surface_m": level}, water=[f"surface at z = {level:g} m"])
+    counts = {
+        "boxes": len(p.triangle_lift) // 12,
+        "cylinders": len(p.cylinder_lift),
+        "spheres": len(p.sphere_lift),
+        "cubes": len(p.cube_lift),
+    }
+    shapes = ", ".join(f"{n} {kind}" for kind, n in counts.items() if n)
+    text = f"{shapes or 'nothing'} (cubes: links without collision primitives)"
+    return ModelSummary(
+        json={"surface_m": level, "surface_shapes": counts},
+        lines=[("surface shapes", text)] if counts["cubes"] else [("surface shapes", shapes)],
+        water=[f"surface at z = {level:g} m"],
+    )
 
 
 MODEL = ForceModel(
