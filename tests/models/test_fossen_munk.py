@@ -1,14 +1,15 @@
 """Why the bundled Fossen variant keeps ``coriolis: false``: the Munk moment of Wu's added masses.
 
-With C_A(ν_r) ν_r on, a body moving at u with a heave velocity w feels the pitch moment
-(Z_ẇ − X_u̇) u w (Fossen 2011, §6.3: it turns a body broadside to the flow). A pitch angle θ
-at speed u gives w ≈ u θ, so the Munk moment is a negative pitch stiffness (Z_ẇ − X_u̇) u²
-against the hydrostatic righting stiffness m g BG: level flight is statically unstable above
+With C_A(ν_r) ν_r on, a body moving at U with a heave velocity w feels the pitch moment
+(m33 − m11) U w (Fossen 2011, §6.3: it turns a body broadside to the flow). Linearised
+(docs/physics.md, "Fossen hydrodynamics"; the general threshold is tested in
+tests/runtime/test_fossen.py), level flight is unstable above
 
-    u_c = √(m g BG / (Z_ẇ − X_u̇))
+    U* = √(m g BG (m + m33) / ((m33 − m11)(m + m11)))
 
-which for the ballasted kit (BG = 25 mm, 11.04 kg) and Wu's added masses (14.6 and 5.5 kg)
-is 0.55 m/s, far below the vehicle's 1.5 m/s. The tests show both sides of that speed.
+which for the ballasted kit (BG = 25.3 mm, 11.04 kg) and Wu's added masses (m33 = 14.6,
+m11 = 5.5 kg) is 0.69 m/s, below the 1.5 m/s of its full forward demand: the trim that
+makes the vehicle realistic does not make Wu's potential-flow Munk moment harmless.
 """
 
 from __future__ import annotations
@@ -36,9 +37,9 @@ def munk(bluerov2_fossen):
 
 
 def critical_speed(vehicle) -> float:
-    added = np.diag(vehicle.params("fossen").added_mass)
-    bg = vehicle.cb[2] - vehicle.cg[2]
-    return math.sqrt(vehicle.mass * vehicle.gravity * bg / (added[2] - added[0]))
+    m11, _, m33 = np.diag(vehicle.params("fossen").added_mass)[:3]
+    m, bg = vehicle.mass, vehicle.cb[2] - vehicle.cg[2]
+    return math.sqrt(m * vehicle.gravity * bg * (m + m33) / ((m33 - m11) * (m + m11)))
 
 
 def _surge(vehicle, demand: float, duration: float):
@@ -49,7 +50,7 @@ def _surge(vehicle, demand: float, duration: float):
 
 
 def test_the_critical_speed_of_the_kit_with_wus_added_masses(munk):
-    assert critical_speed(munk) == pytest.approx(0.55, abs=0.02)
+    assert critical_speed(munk) == pytest.approx(0.69, abs=0.01)
 
 
 def test_below_the_critical_speed_flight_settles(munk):
@@ -60,9 +61,9 @@ def test_below_the_critical_speed_flight_settles(munk):
     assert abs(pitch[-1] - pitch[-11]) < 0.05  # and steady
 
 
-def test_above_the_critical_speed_pitch_runs_away(munk):
-    traj, pitch = _surge(munk, 0.3, 20.0)
-    assert traj.y[50:, 0].max() > 1.3 * critical_speed(munk)
+def test_at_full_demand_pitch_runs_away(munk):
+    traj, pitch = _surge(munk, 1.0, 10.0)
+    assert traj.y[5:, 0].max() > 1.5 * critical_speed(munk)
     assert abs(pitch).max() > 60.0
 
 

@@ -15,11 +15,12 @@
 # vehicle.yaml: Wu's own set has 10.0 kg, 98.1 N weight, 100.06 N buoyancy and CB = CG.
 #
 # Coriolis (C_A(ν_r) ν_r) is off. With it, the Munk moment (Z_ẇ − X_u̇) u w of Wu's added
-# masses is a pitch stiffness of −(14.6 − 5.5) u² N·m/rad against the righting moment
-# m g BG = 2.77 N·m/rad: statically unstable above u = √(2.77 / 9.1) = 0.55 m/s, so full
-# forward flight loops in pitch within 2 s (tests/models/test_fossen_munk.py shows both sides
-# of that speed). A real open frame sheds the flow that would carry that moment, and Wu's set
-# was identified without it. Set `coriolis: true` to study it (it is the schema's default).
+# masses outgrows the righting moment m g BG = 2.77 N·m/rad above
+# U* = √(m g BG (m + m33) / ((m33 − m11)(m + m11))) = 0.69 m/s (docs/physics.md), so full
+# forward flight pitches over within seconds (tests/models/test_fossen_munk.py). A real
+# BlueROV2 does not: the set has no pitch-heave viscous coupling to oppose the
+# potential-flow Munk moment of a bluff frame. Set `coriolis: true` to fly the published
+# equations as they are (it is the schema's default).
 name: bluerov2-fossen
 description: BlueROV2 (standard, 6 thrusters), ballasted kit, Fossen hydrodynamics of Wu (2018)
 urdf: ../../urdf/bluerov2_ballasted.urdf

@@ -27,7 +27,7 @@
 #                              symmetric top to bottom, level with the horizontal thrusters).
 #   Coriolis ................. off: see fossen.yaml (with Wu's added masses the Munk moment
 #                              (Z_ẇ − X_u̇) u w outgrows the hydrostatic righting moment above
-#                              0.55 m/s, and no open-loop forward flight stays level).
+#                              0.69 m/s, and no open-loop forward flight stays level).
 name: bluerov2
 description: BlueROV2 (standard, 6 thrusters) as flown, ballasted kit, drag to its top speed
 urdf: ../../urdf/bluerov2_ballasted.urdf
