@@ -10,7 +10,6 @@ the rotor (thrust against the flow), the rotor gains η times what the vehicle l
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 import pytest
 from builders import replace_params, with_water
 from hypothesis import given, settings
@@ -18,6 +17,7 @@ from hypothesis import strategies as st
 
 from urblc.models.propeller import kernels
 from urblc.runtime.dynamics import System
+from urblc.runtime.energy import mass_matrix, power
 
 speeds = st.floats(-400.0, 400.0, allow_nan=False)  # rotor speed s [rad/s]
 inflows = st.floats(-3.0, 3.0, allow_nan=False)  # axial speed through the water v_a [m/s]
@@ -89,31 +89,16 @@ def test_the_paper_form_astern_is_the_known_exception(bluerov2):
 
 
 def _undamped(bluerov2):
-    """The bundled vehicle in deep water without field drag, and its mass matrix."""
+    """The bundled vehicle in deep water without hull drag (the field's, and Fossen's with
+    its added mass), and its mass matrix: only the propellers and motors may take energy."""
     field = bluerov2.params("field")
     bare = replace_params(
-        with_water(bluerov2, surface=None, floor=None),
+        with_water(bluerov2, surface=None, floor=None, fossen=None),
         "field",
         field._replace(damping=np.zeros((6, 6))),
     )
     system = System(bare)
-    M = pin.crba(system.model, system.data, pin.neutral(system.model))
-    return system, np.triu(M) + np.triu(M, 1).T
-
-
-def _power(system, M, q, y):
-    """dE/dt at (q, y) with the supply at zero: E = kinetic (rotors included) + ½ Σ L i²
-    + the potential of weight and buoyancy, m g z_G − ρ V g z_B."""
-    v = system.vehicle
-    nv, n = system.nv, system.n
-    dy = system.rhs(q, y, np.zeros(n))
-    nu = y[:6]
-    up = system.up_in_body(q)
-    rate_g = up @ (nu[:3] + np.cross(nu[3:], v.cg))
-    rate_b = up @ (nu[:3] + np.cross(nu[3:], v.cb))
-    potential = v.gravity * (v.mass * rate_g - v.fluid_density * v.volume * rate_b)
-    magnetic = float(np.sum(system.prop.L * y[nv : nv + n] * dy[nv : nv + n]))
-    return float(y[:nv] @ M @ dy[:nv]) + magnetic + potential
+    return system, mass_matrix(system)
 
 
 @settings(max_examples=150, deadline=None)
@@ -134,9 +119,9 @@ def test_an_unpowered_vehicle_without_hull_damping_never_gains_energy(bluerov2, 
     # motor currents: zero half the time (no resistive loss to hide a gain behind)
     y[nv : nv + n] = rng.normal(size=n) * 5.0 * (rng.random() < 0.5)
     y[nv + n :] = 0.0  # the lagged supply voltage: unpowered
-    power = _power(system, M, q, y)
+    rate = power(system, q, y, M)
     kinetic = 0.5 * float(y[:nv] @ M @ y[:nv])
-    assert power <= 1e-9 * (1.0 + kinetic)
+    assert rate <= 1e-9 * (1.0 + kinetic)
 
 
 @pytest.mark.parametrize("speed", [0.5, 1.0, 1.5])
@@ -150,4 +135,4 @@ def test_a_coasting_vehicle_with_windmilling_rotors_loses_energy(bluerov2, speed
     p = system.prop
     va = p.G @ y[:6]
     y[6:nv] = p.dir * 0.5 * va / p.kr  # half the windmilling speed s = v_a / k_r
-    assert _power(system, M, q, y) < 0.0
+    assert power(system, q, y, M) < 0.0

@@ -13,7 +13,7 @@ import sys
 import click
 
 from urblc import __version__
-from urblc.cli import build, fly, output, thrusters
+from urblc.cli import build, fly, output, thrusters, validate
 from urblc.errors import UrblcError
 
 
@@ -54,5 +54,6 @@ for _command in (
     output.view,
     output.plot,
     thrusters.thruster_curve,
+    validate.validate,
 ):
     main.add_command(_command)

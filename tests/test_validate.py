@@ -1,0 +1,360 @@
+"""`urblc validate`: the report of every bundled vehicle, its closed forms, the CLI, errors.
+
+One report per bundled vehicle is computed once (module fixture) and shared; the solver's
+closed forms and the energy balance must pass whatever the vehicle, and the default vehicle
+must swing through its equilibrium in roll and pitch.
+"""
+
+from __future__ import annotations
+
+import base64
+import dataclasses
+import inspect
+import itertools
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner, Result
+
+from urblc import __version__
+from urblc.bundled import DEFAULT_VEHICLE, bundled_vehicles
+from urblc.cli import main
+from urblc.errors import UrblcError
+from urblc.resolve import load_any_vehicle
+from urblc.validate import report as report_module
+from urblc.validate import validate
+from urblc.validate.checks import _release_response, extrema
+from urblc.validate.records import Report
+from urblc.validate.report import files_folder, write_report
+
+SUMMARY = re.compile(r"^(\d+) checks: (\d+) passed, (\d+) failed, (\d+) info$")
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+def make_runner() -> CliRunner:
+    """A runner that keeps stderr apart (click < 8.2 needs ``mix_stderr=False``)."""
+    if "mix_stderr" in inspect.signature(CliRunner.__init__).parameters:
+        return CliRunner(mix_stderr=False)
+    return CliRunner()
+
+
+def invoke(*args: str | Path) -> Result:
+    return make_runner().invoke(main, [str(a) for a in args])
+
+
+def assert_one_line_error(result: Result, fragment: str) -> None:
+    assert result.exit_code == 1, (result.exit_code, result.output)
+    assert result.stdout == ""
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith("urblc: error: "), lines[0]
+    assert fragment in lines[0], lines[0]
+
+
+@pytest.fixture(scope="module")
+def reports() -> dict[str, Report]:
+    """One report per vehicle name, computed on first use and shared by the tests."""
+    return {}
+
+
+def _report(reports: dict[str, Report], name: str) -> Report:
+    if name not in reports:
+        reports[name] = validate(load_any_vehicle(name), name)
+    return reports[name]
+
+
+@pytest.fixture(scope="module", params=bundled_vehicles())
+def report(request: pytest.FixtureRequest, reports: dict[str, Report]) -> Report:
+    return _report(reports, request.param)
+
+
+@pytest.fixture(scope="module")
+def default_report(reports: dict[str, Report]) -> Report:
+    return _report(reports, DEFAULT_VEHICLE)
+
+
+# --- the report of every bundled vehicle ---------------------------------------------------
+
+
+def test_every_section_is_there_with_verdicts(report: Report) -> None:
+    assert [s.number for s in report.sections] == [1, 2, 3, 4, 5, 6, 7]
+    keys = {c.key for c in report.checks}
+    for key in (
+        "top_speed.surge",
+        "top_speed.sway",
+        "top_speed.heave",
+        "top_speed.yaw",
+        "attitude.forward",
+        "attitude.reverse",
+        "attitude.sway_right",
+        "attitude.sway_left",
+        "decay.roll",
+        "decay.pitch",
+        "surfacing",
+        "energy",
+        "closed_form.terminal_velocity",
+        "closed_form.time_constant",
+    ):
+        assert key in keys
+    for check in report.checks:
+        assert check.status in ("pass", "fail", "info")
+        assert check.what and check.reference and check.model and check.criterion
+        if check.status != "info":
+            assert check.source not in ("", "—"), check.key
+    for key in ("top_speed.sway", "top_speed.heave", "top_speed.yaw"):
+        assert report.check(key).status == "info"  # nothing published to compare with
+    n, passed, failed, info = map(int, SUMMARY.match(report.summary_line).groups())
+    counts = report.counts()
+    assert (n, passed, failed, info) == (
+        len(report.checks),
+        counts["pass"],
+        counts["fail"],
+        counts["info"],
+    )
+
+
+def test_the_solver_closed_forms_and_the_energy_balance_pass(report: Report) -> None:
+    """These do not depend on the vehicle's numbers: they must pass for every vehicle."""
+    for key in ("closed_form.terminal_velocity", "closed_form.time_constant", "energy"):
+        check = report.check(key)
+        assert check.status == "pass", (key, check.model, check.error)
+    assert abs(report.check("closed_form.terminal_velocity").values["error"]) < 5e-3
+    assert abs(report.check("closed_form.time_constant").values["error"]) < 5e-3
+    energy = report.check("energy").values
+    assert energy["largest_rise_J"] <= energy["allowed_J"]
+
+
+def test_the_figures_are_the_vehicles(report: Report) -> None:
+    """Computed from the vehicle as it is: its righting stiffness, its T200 presets."""
+    from urblc.compile.summary import righting_moment
+    from urblc.validate.checks import t200_data
+
+    vehicle = load_any_vehicle(report.requested)
+    roll = report.check("decay.roll").values
+    assert roll["stiffness_Nm_per_rad"] == pytest.approx(righting_moment(vehicle))
+    bollard = [c for c in report.checks if c.key.startswith("bollard")]
+    assert bollard
+    for check in bollard:
+        if check.status != "info":
+            assert check.values["full_scale_N"] == np.abs(t200_data()["thrust"]).max()
+
+
+def test_the_report_renders_as_html_and_markdown(report: Report, tmp_path: Path) -> None:
+    plots = [p.name for s in report.sections for p in s.plots]
+    assert len(plots) >= 6
+
+    page = tmp_path / "report.html"
+    assert write_report(report, page) == [page]
+    text = page.read_text(encoding="utf-8")
+    assert text.startswith("<!DOCTYPE html>") and text.rstrip().endswith("</html>")
+    assert text.count("data:image/png;base64,") == len(plots)
+    first = text.split("data:image/png;base64,", 1)[1].split('"', 1)[0]
+    assert base64.b64decode(first).startswith(PNG)
+    for needle in (report.summary_line, report.vehicle, report.source, __version__):
+        assert needle in text
+    for check in report.checks:
+        assert check.title.replace("'", "&#x27;") in text
+
+    notes = tmp_path / "report.md"
+    written = write_report(report, notes, "md")
+    folder = files_folder(notes)
+    assert folder == tmp_path / "report_files"
+    assert sorted(p.name for p in folder.iterdir()) == sorted(f"{name}.png" for name in plots)
+    assert written == [notes, *(folder / f"{name}.png" for name in plots)]
+    markdown = notes.read_text(encoding="utf-8")
+    assert f"**{report.summary_line}**" in markdown
+    for name in plots:
+        assert f"](report_files/{name}.png)" in markdown
+        assert (folder / f"{name}.png").read_bytes().startswith(PNG)
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temp files
+
+
+def test_the_default_vehicle_swings_through_its_equilibrium(default_report: Report) -> None:
+    for key in ("decay.roll", "decay.pitch"):
+        check = default_report.check(key)
+        assert check.values["overshoots"] >= 1, check.model
+        assert check.status == "pass", (check.model, check.reference, check.error)
+
+
+# --- the pieces the checks rest on ---------------------------------------------------------
+
+
+@pytest.mark.parametrize("zeta", [0.03, 0.1, 0.3])
+def test_the_decay_analysis_reads_period_and_decrement_of_the_closed_form(zeta: float) -> None:
+    omega = 2.0 * math.pi / 1.7
+    t = np.arange(0.0, 30.0, 0.02)
+    a = _release_response(t, 0.17, omega, zeta)
+    swings = extrema(t, a)
+    assert len(swings) >= 3
+    period = 2.0 * (swings[-1][0] - swings[0][0]) / (len(swings) - 1)
+    assert period == pytest.approx(2.0 * math.pi / (omega * math.sqrt(1 - zeta**2)), rel=2e-3)
+    ratios = [abs(b) / abs(c) for (_, b), (_, c) in itertools.pairwise(swings)]
+    expected = math.exp(math.pi * zeta / math.sqrt(1 - zeta**2))  # half a period
+    assert np.allclose(ratios, expected, rtol=1e-2)
+
+
+def test_an_overdamped_release_has_no_overshoot() -> None:
+    t = np.arange(0.0, 20.0, 0.02)
+    assert len(extrema(t, _release_response(t, 0.17, 3.0, 2.5))) == 1
+
+
+def test_the_energy_rate_is_the_derivative_of_the_energy() -> None:
+    """power() (from System.rhs) against a central difference of energy() along the flow."""
+    from urblc.runtime.dynamics import System
+    from urblc.runtime.energy import energy, mass_matrix, power
+    from urblc.validate.scenarios import deep_water
+
+    vehicle = deep_water(load_any_vehicle("bluerov2/fossen"))  # added mass on the body
+    system = System(vehicle)
+    M = mass_matrix(system)
+    rng = np.random.default_rng(7)
+    q, y = system.initial_state(np.array([0.0, 0.0, -5.0]), rng.uniform(-0.5, 0.5, 3))
+    y[:6] = rng.normal(size=6) * 0.5
+    y[6 : system.nv] = rng.uniform(-100.0, 100.0, system.n)
+    y[system.nv : system.nv + system.n] = rng.normal(size=system.n)
+    dy = system.rhs(q, y, np.zeros(system.n))
+    h = 1e-6
+
+    def at(s: float) -> float:
+        return energy(system, system.integrate(q, s * y[: system.nv]), y + s * dy, M)
+
+    assert (at(h) - at(-h)) / (2 * h) == pytest.approx(power(system, q, y, M), rel=1e-5, abs=1e-7)
+
+
+# --- writing -------------------------------------------------------------------------------
+
+
+def test_a_failing_render_leaves_nothing(
+    default_report: Report, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    old = tmp_path / "r_files"
+    old.mkdir()
+    (old / "keep.png").write_bytes(b"old")
+
+    def broken(plot):
+        raise RuntimeError("no canvas")
+
+    monkeypatch.setattr(report_module, "render_png", broken)
+    for name in ("r.html", "r.md"):
+        with pytest.raises(RuntimeError):
+            write_report(default_report, tmp_path / name)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r_files"]
+    assert [p.name for p in old.iterdir()] == ["keep.png"]
+
+
+def test_a_markdown_report_replaces_its_old_plots(default_report: Report, tmp_path: Path) -> None:
+    old = tmp_path / "r_files"
+    old.mkdir()
+    (old / "stale.png").write_bytes(b"old")
+    write_report(default_report, tmp_path / "r.md")
+    assert "stale.png" not in [p.name for p in old.iterdir()]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r.md", "r_files"]
+
+
+# --- the command line ----------------------------------------------------------------------
+
+
+def test_the_command_writes_the_report_and_prints_the_summary(tmp_path: Path) -> None:
+    target = tmp_path / "report.html"
+    result = invoke("validate", "-o", target)
+    assert result.exit_code == 0, (result.output, result.exception)
+    assert SUMMARY.match(result.stdout.strip()), result.stdout
+    assert result.stdout.count("\n") == 1
+    assert f"wrote {target}" in result.stderr
+    text = target.read_text(encoding="utf-8")
+    assert result.stdout.strip() in text and "bluerov2" in text
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["report.html"]
+
+
+def test_strict_exits_1_only_when_a_check_fails(
+    default_report: Report, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import urblc.validate
+
+    failing = dataclasses.replace(default_report.check("top_speed.surge"), status="fail")
+    sections = tuple(
+        dataclasses.replace(
+            s, checks=tuple(failing if c.key == failing.key else c for c in s.checks)
+        )
+        for s in default_report.sections
+    )
+    reports = {
+        "good": default_report,
+        "bad": dataclasses.replace(default_report, sections=sections),
+    }
+    monkeypatch.setattr(report_module, "render_png", lambda plot: PNG)  # exit codes only
+    for which, report in reports.items():
+        monkeypatch.setattr(urblc.validate, "validate", lambda vehicle, requested, r=report: r)
+        for strict in ((), ("--strict",)):
+            target = tmp_path / f"{which}.md"
+            result = invoke("validate", "--vehicle", "bluerov2/fossen", "-o", target, *strict)
+            assert result.stdout.strip() == report.summary_line
+            expected = 1 if strict and report.counts()["fail"] else 0
+            assert result.exit_code == expected, (which, strict, result.output)
+            assert target.exists() and (tmp_path / f"{which}_files").is_dir()
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["no_such_vehicle"], "no_such_vehicle: vehicle file not found (bundled vehicles: "),
+        (["--vehicle", "no/such"], "vehicle file not found"),
+        (["bluerov2", "--vehicle", "bluerov2"], "give the vehicle once"),
+        (["-o", "{tmp}/missing/report.html"], "folder {tmp}/missing does not exist"),
+        (["--format", "pdf", "-o", "{tmp}/r.pdf"], "--format: expected html or md (got 'pdf')"),
+        (["-o", "{tmp}"], "is a folder"),
+    ],
+)
+def test_bad_input_is_one_line_and_writes_nothing(
+    tmp_path: Path, args: list[str], message: str
+) -> None:
+    result = invoke("validate", *(a.format(tmp=tmp_path) for a in args))
+    assert_one_line_error(result, message.format(tmp=tmp_path))
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_write_report_checks_its_folder(default_report: Report, tmp_path: Path) -> None:
+    with pytest.raises(UrblcError, match="does not exist"):
+        write_report(default_report, tmp_path / "nowhere" / "r.html")
+
+
+@pytest.mark.parametrize("args", [["--help"], ["validate", "--help"]])
+def test_help_loads_no_physics(args: list[str]) -> None:
+    """The command is registered lazily: help imports neither numpy nor Pinocchio."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from click.testing import CliRunner\n"
+        "from urblc.cli import main\n"
+        f"result = CliRunner().invoke(main, {args!r})\n"
+        "assert result.exit_code == 0, result.output\n"
+        "assert 'validate' in result.output\n"
+        "heavy = ('numpy', 'pinocchio', 'scipy', 'matplotlib')\n"
+        "print(sorted(m for m in heavy if m in sys.modules))\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True
+    )
+    assert proc.stdout.strip() == "[]", proc.stdout
+
+
+def test_a_check_that_cannot_be_computed_fails_and_the_report_goes_on(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from urblc.errors import SimulationError
+    from urblc.validate import checks
+
+    def surfacing(bench):
+        raise SimulationError("the simulation diverged at t = 3.000 s")
+
+    monkeypatch.setattr(checks, "CHECKS", (surfacing, checks.single_body))
+    report = validate(load_any_vehicle(DEFAULT_VEHICLE))
+    failed = report.check("surfacing")
+    assert failed.status == "fail" and "diverged at t = 3.000 s" in failed.model
+    assert report.sections[0].title == "Surfacing waterline"
+    assert report.check("closed_form.time_constant").status == "pass"

@@ -1,0 +1,82 @@
+"""``urblc validate``: the vehicle's model against closed forms, published data and the paper."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import click
+
+from urblc.cli.options import VEHICLE_HELP
+from urblc.errors import UrblcError
+
+
+@click.command()
+@click.argument("vehicle_arg", metavar="[VEHICLE]", required=False)
+@click.option("--vehicle", "vehicle_opt", help=VEHICLE_HELP)
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(path_type=Path),
+    metavar="FILE",
+    help="Report to write (atomically). Default: <vehicle name>-validate.html (or .md).",
+)
+@click.option(
+    "--format",
+    "fmt",
+    metavar="html|md",
+    help="html: one self-contained page, plots inlined; md: markdown with the plots as PNG "
+    "files in <report>_files/. Default: from the output's suffix (.md: md, else html).",
+)
+@click.option(
+    "--strict", is_flag=True, help="Exit with status 1 if any check with a reference fails."
+)
+def validate(
+    vehicle_arg: str | None,
+    vehicle_opt: str | None,
+    output: Path | None,
+    fmt: str | None,
+    strict: bool,
+) -> None:
+    """Check a vehicle's model against references and write one report with plots.
+
+    Each check says what it is, its reference and source, the model's figure, the error
+    and pass / fail (or info where no reference exists).
+
+    \b
+    Checks: the T200 bollard curve against Blue Robotics' 16 V data; top speed (surge
+    against the BlueROV2's published 1.5 m/s) and the other axes; attitude and climb at
+    full speed; roll and pitch free decay against the linear closed form; the surfacing
+    waterline against Archimedes; the energy of an unpowered run; and two single-body
+    closed forms that check the solver (docs/validate.md).
+
+    Prints "N checks: P passed, F failed, I info" and exits 0 once the report is written
+    (with --strict: 1 if a check failed).
+    """
+    from urblc.validate.report import check_writable, format_for, require_matplotlib
+
+    if vehicle_arg is not None and vehicle_opt is not None:
+        raise UrblcError("give the vehicle once: as VEHICLE or as --vehicle, not both")
+    spec = vehicle_arg if vehicle_arg is not None else vehicle_opt
+    if fmt is not None:
+        format_for(output or Path("report"), fmt)  # a bad --format fails before any work
+    require_matplotlib()
+    if output is not None:
+        check_writable(output)
+
+    from urblc.resolve import load_any_vehicle
+    from urblc.validate import validate as run_checks
+    from urblc.validate.report import write_report
+
+    compiled = load_any_vehicle(spec)
+    if output is None:
+        stem = compiled.name.replace("/", "-")
+        output = Path(f"{stem}-validate.{fmt.lower() if fmt else 'html'}")
+        check_writable(output)
+    report = run_checks(compiled, requested=spec if spec is not None else compiled.name)
+    written = write_report(report, output, fmt)
+    extra = f" and {len(written) - 1} plots in {written[1].parent}" if len(written) > 1 else ""
+    click.echo(f"wrote {output}{extra}", err=True)
+    click.echo(report.summary_line)
+    if strict and report.counts()["fail"]:
+        sys.exit(1)

@@ -1,0 +1,90 @@
+"""``urblc validate``: one report saying how far a vehicle's model can be trusted.
+
+``validate(vehicle)`` runs the checks of ``urblc.validate.checks`` (each a function of a
+``Bench`` returning a ``Section`` of verdicts and plots) and returns a ``Report``;
+``urblc.validate.report`` renders it as one HTML file (plots inlined) or as markdown with
+PNG files beside it. What each check is and where its reference comes from:
+docs/validate.md.
+
+Layout: ``scenarios`` (which water, which demand, the one-link box), ``checks`` (the
+checks), ``records`` (what they return), ``report`` (rendering and writing).
+"""
+
+from __future__ import annotations
+
+import datetime
+import os
+import platform
+import time
+from typing import TYPE_CHECKING
+
+from urblc import __version__
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from urblc.compile.vehicle import CompiledVehicle
+    from urblc.validate.checks import Bench
+    from urblc.validate.records import Report, Section
+
+
+def machine() -> str:
+    """The computer the report was made on, in one line."""
+    cpus = os.cpu_count() or 1
+    return (
+        f"{platform.platform()} ({platform.machine() or 'unknown'}), Python "
+        f"{platform.python_version()}, {cpus} CPU{'s' if cpus != 1 else ''}"
+    )
+
+
+def _run(check: Callable[[Bench], Section], bench: Bench, number: int) -> Section:
+    """One check's section, or its FAIL if it cannot be computed.
+
+    A simulation that diverges, or a waterline that does not exist, fails that check
+    and leaves the others to run: the report is still written.
+    """
+    from urblc.errors import SimulationError
+    from urblc.validate.checks import TITLES
+    from urblc.validate.records import Check, Section
+
+    try:
+        return check(bench)
+    except (SimulationError, ArithmeticError) as err:
+        name = check.__name__
+        title = TITLES.get(name, name)
+        failed = Check(
+            name,
+            title,
+            "The check could not be computed for this vehicle.",
+            "—",
+            "—",
+            f"could not be computed: {err}",
+            "—",
+            "the check runs to the end",
+            "fail",
+        )
+        return Section(number, name, title, "The check stopped with an error.", (failed,))
+
+
+def validate(vehicle: CompiledVehicle, requested: str | None = None) -> Report:
+    """Run every check on ``vehicle``; ``requested`` is what the user named it by."""
+    from urblc.validate.checks import CHECKS, Bench
+    from urblc.validate.records import Report
+
+    start = time.perf_counter()
+    bench = Bench(vehicle)
+    sections = tuple(_run(check, bench, k) for k, check in enumerate(CHECKS, 1))
+    return Report(
+        vehicle=vehicle.name,
+        description=vehicle.description,
+        requested=requested if requested is not None else vehicle.name,
+        source=vehicle.source,
+        version=__version__,
+        date=datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
+        machine=machine(),
+        seconds=time.perf_counter() - start,
+        sections=sections,
+    )
+
+
+__all__ = ["machine", "validate"]
