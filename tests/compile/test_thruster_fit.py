@@ -131,6 +131,17 @@ def test_table_thruster_steady_thrust_is_the_table(tmp_path):
     assert lines == ["t1: table of 201 points, 16 V supply, lag 0.1 s"]
 
 
+def test_the_bollard_curve_of_a_table_thruster_is_its_table_at_every_pwm(tmp_path):
+    """``urblc thruster-curve``'s solver: every PWM row of a table thruster reads the table
+    (it once read it for the first row only and gave 0 N for the rest)."""
+    vehicle = compile_path(vehicle_with(tmp_path, {"preset": "t200-table-16v"}))
+    data = load_data()
+    pwm = 1500.0 + 400.0 * data.command
+    curve = bollard_curve(vehicle.thrusters, 0, 16.0, pwm)
+    np.testing.assert_allclose(curve["thrust"], data.thrust, rtol=1e-5, atol=1e-6)
+    assert curve["thrust"].shape == pwm.shape
+
+
 def test_a_table_thruster_flies_in_the_stepper_with_no_rotor(tmp_path):
     vehicle = compile_path(vehicle_with(tmp_path, {"preset": "t200-table-16v"}))
     system = System(vehicle)

@@ -225,8 +225,10 @@ def bollard_curve(
     one = replace(one, voltage=np.array([float(voltage)]))
     pwm = np.asarray(pwm, dtype=float)
     u = np.clip((pwm - 1500.0) / 400.0, -1.0, 1.0)
-    state = steady_bollard(one, u)
-    state = {key: np.broadcast_to(value, u.shape).copy() for key, value in state.items()}
+    state = steady_bollard(one, u[..., None])  # the last axis is the thrusters' (one here)
+    state = {
+        key: np.broadcast_to(value, (*u.shape, 1))[..., 0].copy() for key, value in state.items()
+    }
     state["pwm"] = pwm
     state["command"] = u
     state["rpm"] = np.abs(state["speed"]) * 60.0 / (2.0 * np.pi)
