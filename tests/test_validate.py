@@ -26,7 +26,7 @@ from urblc.errors import UrblcError
 from urblc.resolve import load_any_vehicle
 from urblc.validate import report as report_module
 from urblc.validate import validate
-from urblc.validate.checks import _release_response, extrema
+from urblc.validate.decay import _release_response, extrema
 from urblc.validate.records import Report
 from urblc.validate.report import files_folder, write_report
 
@@ -130,7 +130,7 @@ def test_the_solver_closed_forms_and_the_energy_balance_pass(report: Report) -> 
 def test_the_figures_are_the_vehicles(report: Report) -> None:
     """Computed from the vehicle as it is: its righting stiffness, its T200 presets."""
     from urblc.compile.summary import righting_moment
-    from urblc.validate.checks import t200_data
+    from urblc.validate.thrusters import t200_data
 
     vehicle = load_any_vehicle(report.requested)
     roll = report.check("decay.roll").values
@@ -348,11 +348,12 @@ def test_a_check_that_cannot_be_computed_fails_and_the_report_goes_on(
 ) -> None:
     from urblc.errors import SimulationError
     from urblc.validate import checks
+    from urblc.validate.closed_forms import single_body
 
     def surfacing(bench):
         raise SimulationError("the simulation diverged at t = 3.000 s")
 
-    monkeypatch.setattr(checks, "CHECKS", (surfacing, checks.single_body))
+    monkeypatch.setattr(checks, "CHECKS", (surfacing, single_body))
     report = validate(load_any_vehicle(DEFAULT_VEHICLE))
     failed = report.check("surfacing")
     assert failed.status == "fail" and "diverged at t = 3.000 s" in failed.model

@@ -6,8 +6,14 @@
 PNG files beside it. What each check is and where its reference comes from:
 docs/validate.md.
 
-Layout: ``scenarios`` (which water, which demand, the one-link box), ``checks`` (the
-checks), ``records`` (what they return), ``report`` (rendering and writing).
+Layout: ``scenarios`` (which water, which demand, the one-link box), ``bench`` (the
+``Bench``: the vehicle and the flights several checks share; the constants and formatting
+they share), one module per theme of checks (``thrusters``: 1, the T200 bollard curve and
+the T200 data and presets; ``flight``: 2 and 3, top speed, attitude and climb; ``decay``: 4,
+roll and pitch free decay; ``hydrostatics``: 5, static lift, waterline and surfacing;
+``passive``: 6, the energy balance; ``closed_forms``: 7, the single-body closed forms),
+``checks`` (the list that names them: ``CHECKS`` in report order, ``TITLES``), ``records``
+(what they return), ``report`` (rendering and writing).
 """
 
 from __future__ import annotations
@@ -24,7 +30,7 @@ if TYPE_CHECKING:
     from collections.abc import Callable
 
     from urblc.compile.vehicle import CompiledVehicle
-    from urblc.validate.checks import Bench
+    from urblc.validate.bench import Bench
     from urblc.validate.records import Report, Section
 
 
@@ -68,7 +74,8 @@ def _run(check: Callable[[Bench], Section], bench: Bench, number: int) -> Sectio
 
 def validate(vehicle: CompiledVehicle, requested: str | None = None) -> Report:
     """Run every check on ``vehicle``; ``requested`` is what the user named it by."""
-    from urblc.validate.checks import CHECKS, Bench
+    from urblc.validate.bench import Bench
+    from urblc.validate.checks import CHECKS
     from urblc.validate.records import Report
 
     start = time.perf_counter()
