@@ -109,7 +109,7 @@ simulation:
   step: 1.0             # [s] largest step; the error control shortens it where needed
   control_period: 0.02  # [s] commands sampled at 50 Hz
   output_period: 0.1    # [s] CSV rows at 10 Hz (interpolated between steps)
-  tolerance: 3.0e-4     # local error per step; 0.74 mm over the 60 s forward profile
+  tolerance: 3.0e-4     # local error per step; 0.21 mm over the 60 s forward profile
                         # (benchmarks/results/run.md)
 
 initial:
