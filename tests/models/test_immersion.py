@@ -555,5 +555,6 @@ def test_wet_and_dry_sides_make_the_whole(seed, height, snap):
         np.testing.assert_allclose(
             m_wet + m_dry, whole[:, None] * centres, rtol=0, atol=1e-14, err_msg=name
         )
-        assert np.all(v_wet >= -1e-14 * whole) and np.all(v_wet <= whole * (1 + 1e-14)), name
-        assert np.all(below(up, height + 0.01)[0] >= v_wet - 1e-14 * whole), name
+        # round-off grows with the apex's distance from a box (up to ~1 m here: 1e-13)
+        assert np.all(v_wet >= -1e-12 * whole) and np.all(v_wet <= whole * (1 + 1e-12)), name
+        assert np.all(below(up, height + 0.01)[0] >= v_wet - 1e-12 * whole), name
