@@ -128,7 +128,7 @@ def test_group_help(flag: str) -> None:
 @pytest.mark.parametrize(
     ("command", "options"),
     [
-        pytest.param("build", ["--output", "-o", "--json", "--no-artifact", "VEHICLE"], id="build"),
+        pytest.param("build", ["--output", "-o", "--json", "VEHICLE"], id="build"),
         pytest.param(
             "run",
             [
@@ -191,7 +191,7 @@ def test_build_prints_summary(build_result: Result, bluerov2: CompiledVehicle) -
 
 
 def test_build_writes_artifact(build_result: Result, artifact: Path) -> None:
-    assert build_result.stdout.splitlines()[-1] == f"wrote {artifact}"
+    assert build_result.stdout.splitlines()[-1] == f"wrote {artifact} ({artifact.resolve()})"
     assert zipfile.is_zipfile(artifact)
     assert not [p for p in artifact.parent.iterdir() if p.name.endswith(".tmp")]
 
@@ -220,12 +220,16 @@ def test_build_no_artifact_writes_nothing(tmp_path: Path) -> None:
         assert os.listdir(cwd) == []
 
 
-def test_build_default_output_is_name_in_cwd(tmp_path: Path) -> None:
+def test_build_without_output_writes_nothing_and_says_so(tmp_path: Path) -> None:
     runner = make_runner()
     with runner.isolated_filesystem(temp_dir=tmp_path) as cwd:
         result = ok(runner.invoke(main, ["build", str(VEHICLE)]))
-        assert os.listdir(cwd) == ["bluerov2.urblc"]
-        assert result.stdout.splitlines()[-1] == "wrote bluerov2.urblc"
+        assert os.listdir(cwd) == []
+        assert result.stdout.splitlines()[-1] == "no artifact written (-o FILE.urblc saves one)"
+        result = ok(runner.invoke(main, ["build", "bluerov2", "-o", "b.urblc"]))
+        assert os.listdir(cwd) == ["b.urblc"]
+        wrote = f"wrote b.urblc ({Path(cwd).resolve() / 'b.urblc'})"
+        assert result.stdout.splitlines()[-1] == wrote
 
 
 def test_build_lumped_then_fly_it(out: Path) -> None:

@@ -13,7 +13,7 @@ import sys
 import click
 
 from urblc import __version__
-from urblc.cli import build, fly, output, thrusters, validate
+from urblc.cli import build, fly, init, output, thrusters, validate
 from urblc.errors import UrblcError
 
 
@@ -46,6 +46,7 @@ def main() -> None:
 
 
 for _command in (
+    init.init,
     build.build,
     build.profiles,
     fly.run,

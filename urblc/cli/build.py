@@ -17,10 +17,12 @@ from urblc.errors import UrblcError
     "-o",
     "--output",
     type=click.Path(dir_okay=False, path_type=Path),
-    help="Build artifact to write. Default: <vehicle name>.urblc in the current folder.",
+    help="Build artifact to write (e.g. my_rov.urblc). Default: none; only check and print "
+    "the summary.",
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
-@click.option("--no-artifact", is_flag=True, help="Only validate and print the summary.")
+# kept so that older scripts still run; building writes nothing unless -o is given
+@click.option("--no-artifact", is_flag=True, hidden=True)
 @click.option(
     "--lumped",
     is_flag=True,
@@ -33,8 +35,9 @@ def build(
     """Validate and compile VEHICLE (an overlay YAML or a bundled name; default: bluerov2).
 
     Prints mass, displaced volume, net buoyancy, centres of gravity and buoyancy, the
-    thrust allocation matrix with its rank and condition number, and warnings. Writes a
-    build artifact that `urblc run --vehicle` loads without re-reading the URDF.
+    thrust allocation matrix with its rank and condition number, and warnings. With
+    -o FILE, writes a build artifact that `urblc run --vehicle FILE` loads without
+    re-reading the URDF; without it, nothing is written.
     """
     from urblc.compile.summary import format_summary, summary
     from urblc.compile.vehicle import compile_path
@@ -46,10 +49,10 @@ def build(
 
         compiled = lump(compiled)
     target = None
-    if not no_artifact:
+    if output is not None and not no_artifact:
         from urblc.compile.artifact import save
 
-        target = output if output is not None else Path(f"{compiled.name}.urblc")
+        target = output
         if target.parent and not target.parent.exists():
             raise UrblcError(f"{target}: folder {target.parent} does not exist")
         save(compiled, target)
@@ -60,7 +63,9 @@ def build(
     else:
         click.echo(format_summary(compiled))
         if target:
-            click.echo(f"wrote {target}")
+            click.echo(f"wrote {target} ({target.resolve()})")
+        else:
+            click.echo("no artifact written (-o FILE.urblc saves one)")
 
 
 @click.command()

@@ -14,6 +14,8 @@ from urblc.models.propeller.summary import describe
 
 AXES = ("surge", "sway", "heave", "roll", "pitch", "yaw")
 UNITS = ("N", "N", "N", "N·m", "N·m", "N·m")
+SPIN_MAX = 0.5  # [rad/s] a yaw spin from the propellers' reaction torques worth a warning
+TILT_MAX = 5.0  # [deg] a roll or pitch from them worth a warning
 
 
 def righting_moment(vehicle: CompiledVehicle) -> float:
@@ -56,6 +58,63 @@ def warnings(vehicle: CompiledVehicle) -> list[str]:
         elif n and frac < 0.99:
             out.append(
                 f"{axis} is coupled to other axes: B makes {frac:.0%} of a pure {axis} demand"
+            )
+    return out + damping_warnings(vehicle)
+
+
+def rotational_damping(vehicle: CompiledVehicle) -> tuple[np.ndarray, np.ndarray]:
+    """Linear [N·m·s/rad] and quadratic [N·m·s²/rad²] damping about roll, pitch and yaw."""
+    linear = np.diag(linear_damping(vehicle))[3:]
+    fossen = vehicle.params("fossen")
+    quadratic = np.zeros(3) if fossen is None else np.asarray(fossen.quadratic_damping)[3:]
+    return linear, quadratic
+
+
+def steady_spin(torque: float, linear: float, quadratic: float) -> float:
+    """The rate [rad/s] at which ``torque`` balances linear r d + quadratic r² q damping."""
+    if quadratic > 0:
+        return (-linear + np.sqrt(linear * linear + 4.0 * quadratic * torque)) / (2.0 * quadratic)
+    return torque / linear if linear > 0 else float("inf")
+
+
+def damping_warnings(vehicle: CompiledVehicle) -> list[str]:
+    """Rotation that never settles, and propeller torques that spin or tilt the vehicle.
+
+    A vehicle with no damping about an axis keeps any rotation about it for ever. The
+    propellers' reaction torques (about their axes) are not in the allocation, so if they
+    do not cancel, a pure surge, sway or heave demand tilts the vehicle in roll and pitch
+    (against the righting moment) and spins it in yaw, at the rate where they meet its yaw
+    damping: a spin the integrator must follow with short steps, so runs slow down.
+    """
+    from urblc.models.propeller.params import steady_bollard
+
+    out: list[str] = []
+    linear, quadratic = rotational_damping(vehicle)
+    for k, name in enumerate(AXES[3:]):
+        if linear[k] <= 1e-12 and quadratic[k] <= 0:
+            out.append(
+                f"no damping about the {name} axis: a {name} rotation never settles (give "
+                "links.*.rotational_drag or drag areas, or fossen damping)"
+            )
+    if not vehicle.thruster_names:
+        return out
+    stiffness = righting_moment(vehicle)
+    hint = "the propellers' reaction torques do not cancel; check thrusters.*.direction"
+    for k, demand in enumerate(AXES[:3]):
+        wrench = np.zeros(6)
+        wrench[k] = 1.0
+        u = vehicle.allocation.demand_to_command(wrench)
+        tau = np.asarray(steady_bollard(vehicle.thrusters, u)["reaction_torque"])
+        torque = (tau[:, None] * vehicle.thruster_axes).sum(axis=0)
+        for i, axis in ((0, "roll"), (1, "pitch")):
+            tilt = np.degrees(abs(torque[i]) / stiffness) if stiffness > 0 else 0.0
+            if tilt > TILT_MAX:
+                out.append(f"full {demand} tilts it {tilt:.3g}° in {axis}: {hint}")
+        rate = steady_spin(abs(float(torque[2])), linear[2], quadratic[2])
+        if rate > SPIN_MAX:
+            out.append(
+                f"full {demand} spins it in yaw at {rate:.3g} rad/s ({torque[2]:+.3g} N·m): "
+                f"{hint}; runs slow down to follow the spin"
             )
     return out
 

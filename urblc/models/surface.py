@@ -241,7 +241,8 @@ def summary(p: Params | None, vehicle: Any) -> ModelSummary:
         "spheres": len(p.sphere_lift),
         "cubes": len(p.cube_lift),
     }
-    shapes = ", ".join(f"{n} {kind}" for kind, n in counts.items() if n)
+    singular = {"boxes": "box", "cylinders": "cylinder", "spheres": "sphere", "cubes": "cube"}
+    shapes = ", ".join(f"{n} {singular[k] if n == 1 else k}" for k, n in counts.items() if n)
     text = f"{shapes or 'nothing'} (cubes: links without collision primitives)"
     return ModelSummary(
         json={"surface_m": level, "surface_shapes": counts},
