@@ -5,7 +5,7 @@ from __future__ import annotations
 import zipfile
 from pathlib import Path
 
-from urblc.bundled import bundled_vehicles, vehicle_path
+from urblc.bundled import bundled_vehicles, log_path, vehicle_path
 from urblc.compile.vehicle import CompiledVehicle
 from urblc.errors import SpecError, UrblcError
 from urblc.schema.profile import LoadedProfile, load_profile
@@ -33,6 +33,16 @@ def vehicle_file(spec: str | Path | None) -> Path:
     if not path.exists():
         names = ", ".join(bundled_vehicles())
         raise UrblcError(f"{path}: vehicle file not found (bundled vehicles: {names})")
+    return path
+
+
+def bag_file(spec: str | Path) -> Path:
+    """A bag path as given, else a bundled example log by name (``bluerov2/joy.bag``)."""
+    path = Path(spec)
+    if not path.exists():
+        bundled = log_path(str(spec))
+        if bundled is not None:
+            return bundled
     return path
 
 

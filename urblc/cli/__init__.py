@@ -36,7 +36,7 @@ def main() -> None:
 
     \b
     Typical session:
-      urblc build vehicles/bluerov2/vehicle.yaml   # check and compile, print the summary
+      urblc build bluerov2                         # check and compile, print the summary
       urblc profiles                               # what the bundled BlueROV2 can fly
       urblc run --profile forward -o forward.csv   # fly it, write the trajectory
 

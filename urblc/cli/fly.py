@@ -309,8 +309,12 @@ def replay(
 
     Bag time starts at the topic's first message; commands are held between messages and
     sampled once per control period, then flown like a profile. No ROS install needed.
+    BAG may also name a bundled example log: `urblc replay bluerov2/joy.bag`.
     """
+    from urblc.resolve import bag_file
     from urblc.runtime.bag import BagSource
+
+    bag = bag_file(bag)
 
     compiled, timing = _vehicle_and_timing(vehicle, step, output_period, tolerance)
     source = BagSource(

@@ -48,13 +48,13 @@ def files_folder(path: Path) -> Path:
 
 
 def require_matplotlib() -> None:
-    """A one-line error if matplotlib (the ``viz`` extra) is missing."""
+    """A one-line error if matplotlib (a dependency, so only a broken install) is missing."""
     try:
         import matplotlib  # noqa: F401
     except ImportError:
         raise UrblcError(
-            "urblc validate draws plots with matplotlib: pip install 'urblc[viz]' "
-            "(or pip install matplotlib)"
+            "urblc validate draws plots with matplotlib, which is not installed: "
+            "pip install matplotlib"
         ) from None
 
 
