@@ -180,3 +180,85 @@ def test_summary_warns_about_an_unstable_or_unmodelled_vehicle(tmp_path):
         in found
     )
     assert "no thrusters: the vehicle can only drift" in found
+
+
+# --- a layout no allocation can be made of (issue #11): a one-line error, never a traceback ---
+
+
+def test_allocation_refuses_a_centre_of_gravity_that_is_not_finite(bluerov2):
+    from urblc.compile.thrusters import allocation
+    from urblc.errors import UrblcError
+
+    cg = np.array([np.nan, 0.0, 0.0])
+    with pytest.raises(UrblcError) as err:
+        allocation(bluerov2.thrusters, bluerov2.thruster_axes, bluerov2.thruster_positions, cg)
+    assert str(err.value) == (
+        "thrust allocation: the centre of gravity is not finite ([nan, 0.0, 0.0]); the "
+        "vehicle needs a positive mass at finite positions"
+    )
+
+
+def test_allocation_refuses_a_thruster_pose_that_is_not_finite(bluerov2):
+    from urblc.compile.thrusters import allocation
+    from urblc.errors import UrblcError
+
+    positions = bluerov2.thruster_positions.copy()
+    positions[2, 1] = np.inf
+    with pytest.raises(UrblcError) as err:
+        allocation(bluerov2.thrusters, bluerov2.thruster_axes, positions, bluerov2.cg)
+    assert str(err.value) == (
+        f"thrust allocation: thruster 3 (in overlay order): its position "
+        f"{positions[2].tolist()} or axis {bluerov2.thruster_axes[2].tolist()} is not finite"
+    )
+
+
+def test_allocation_refuses_thrust_constants_that_overflow(bluerov2):
+    """k_m = 1e307: the steady thrust overflows to inf; refused, and quietly (no warnings)."""
+    import dataclasses
+    import warnings as python_warnings
+
+    from urblc.compile.thrusters import allocation
+    from urblc.errors import UrblcError
+
+    k_m = bluerov2.thrusters.k_m.copy()
+    k_m[4] = 1e307
+    params = dataclasses.replace(bluerov2.thrusters, k_m=k_m)
+    with python_warnings.catch_warnings():
+        python_warnings.simplefilter("error")
+        with pytest.raises(UrblcError) as err:
+            allocation(params, bluerov2.thruster_axes, bluerov2.thruster_positions, bluerov2.cg)
+    assert str(err.value) == (
+        "thrust allocation: thruster 5 (in overlay order): its steady bollard thrust is not "
+        "finite at some command (its motor, propeller and supply constants overflow)"
+    )
+
+
+def test_allocation_refuses_a_zero_axis(bluerov2):
+    from urblc.compile.thrusters import allocation
+    from urblc.errors import UrblcError
+
+    axes = bluerov2.thruster_axes.copy()
+    axes[0] = 0.0
+    with pytest.raises(
+        UrblcError,
+        match=r"^thrust allocation: thruster 1 \(in overlay order\): "
+        r"its column of B is degenerate \(\[0\.0, 0\.0, 0\.0, ",
+    ):
+        allocation(bluerov2.thrusters, axes, bluerov2.thruster_positions, bluerov2.cg)
+
+
+def test_a_thruster_without_thrust_makes_its_axes_uncontrolled_not_a_warning(bluerov2):
+    """k_m = 0 (allowed: a non-negative constant): no thrust, so no wrench it can scale."""
+    import dataclasses
+    import warnings as python_warnings
+
+    from urblc.compile.thrusters import allocation
+
+    k_m = bluerov2.thrusters.k_m.copy()
+    k_m[:] = 0.0
+    params = dataclasses.replace(bluerov2.thrusters, k_m=k_m)
+    with python_warnings.catch_warnings():
+        python_warnings.simplefilter("error")
+        alloc = allocation(params, bluerov2.thruster_axes, bluerov2.thruster_positions, bluerov2.cg)
+    assert np.all(alloc.wrench_max == 0.0)
+    np.testing.assert_array_equal(alloc.demand_to_command(np.ones(6)), 0.0)

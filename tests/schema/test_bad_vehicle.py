@@ -296,13 +296,6 @@ LOAD_CASES = [
             at="again:",
         ),
         id="yaml-recursive-alias-in-mapping",
-        marks=pytest.mark.xfail(
-            strict=True,
-            reason="'extra: &loop' (line 29) ... 'again: *loop' (line 32): the key is right "
-            "(extra.b.again) but the line is 29, where the anchor is, not 32 where the alias "
-            "is (the alias node is the anchored node, so its start_mark is the anchor's); "
-            "should be line 32, the line of the key",
-        ),
     ),
     pytest.param(
         Bad(
@@ -723,7 +716,7 @@ LOAD_CASES = [
         Bad(
             edit("  step: 0.01", "  step: 0"),
             "simulation.step",
-            re.escape("Input should be greater than 0 (got 0)"),
+            re.escape("Input should be greater than or equal to 0.000001 (got 0)"),
             at="step:",
         ),
         id="zero-step",

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from urblc.errors import UrblcError
 from urblc.models.propeller.params import ThrusterParams, command_for_thrust, steady_bollard
 
 
@@ -109,15 +110,22 @@ def allocation(
     extra = [params.dead_band, -params.dead_band]
     extra += [t.command for t in params.tables if t is not None]
     curve_u = np.unique(np.clip(np.concatenate([np.linspace(-1.0, 1.0, 201), *extra]), -1, 1))
-    curve = np.array([steady_bollard(params, np.full(n, u))["thrust"] for u in curve_u])
-    rated = steady_bollard(params, np.ones(n))
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(all="ignore"):  # extreme constants overflow: refused below, by thruster
+        curve = np.array([steady_bollard(params, np.full(n, u))["thrust"] for u in curve_u])
+        rated = steady_bollard(params, np.ones(n))
         ratio = np.where(rated["thrust"] != 0, rated["reaction_torque"] / rated["thrust"], 0.0)
+    if not np.all(np.isfinite(cg)):
+        raise UrblcError(
+            f"thrust allocation: the centre of gravity is not finite ({cg.tolist()}); "
+            "the vehicle needs a positive mass at finite positions"
+        )
     B = np.zeros((6, n))
-    for j in range(n):
-        d = axes[j]
-        B[:3, j] = d
-        B[3:, j] = np.cross(positions[j] - cg, d) + ratio[j] * d
+    with np.errstate(all="ignore"):  # a pose that is not finite: refused just below
+        for j in range(n):
+            d = axes[j]
+            B[:3, j] = d
+            B[3:, j] = np.cross(positions[j] - cg, d) + ratio[j] * d
+    _check_layout(B, curve, axes, positions)
     if n == 0:
         return Allocation(
             B,
@@ -131,7 +139,13 @@ def allocation(
             curve_u,
             curve,
         )
-    sv = np.linalg.svd(B, compute_uv=False)
+    try:
+        sv = np.linalg.svd(B, compute_uv=False)
+    except np.linalg.LinAlgError:  # finite B always converges; never a traceback
+        raise UrblcError(
+            "thrust allocation: the thrusters' layout is degenerate (the singular value "
+            "decomposition of B does not converge)"
+        ) from None
     rank = int(np.sum(sv > RANK_TOL * sv[0])) if sv[0] > 0 else 0
     condition = (
         float(sv[0] / sv[-1]) if len(sv) == 6 and sv[-1] > RANK_TOL * sv[0] else float("inf")
@@ -153,12 +167,15 @@ def allocation(
         e = np.zeros(6)
         e[axis] = 1.0
         f = inverse @ e  # least squares: the nearest wrench B can make
+        # the share of each thruster's range it needs (all of it, and more, where the
+        # thruster makes no thrust that way: then a demand of 1 is no wrench on this axis)
+        limits = [thrust_max[j] if fj > 0 else -thrust_min[j] for j, fj in enumerate(f)]
         use = [
-            abs(fj) / (thrust_max[j] if fj > 0 else -thrust_min[j])
-            for j, fj in enumerate(f)
+            abs(fj) / limit if limit > 0 else float("inf")
+            for fj, limit in zip(f, limits, strict=True)
             if abs(fj) > 1e-12
         ]
-        if use and max(use) > 1e-9:
+        if use and 1e-9 < max(use) < float("inf"):
             wrench_max[axis] = 1.0 / max(use)
     return Allocation(
         B,
@@ -173,3 +190,22 @@ def allocation(
         curve,
         params,
     )
+
+
+def _check_layout(
+    B: np.ndarray, curve: np.ndarray, axes: np.ndarray, positions: np.ndarray
+) -> None:
+    """Refuse what no allocation can be made of: non-finite poses, axes or thrust curves."""
+    for j in range(B.shape[1]):
+        what = None
+        if not (np.all(np.isfinite(positions[j])) and np.all(np.isfinite(axes[j]))):
+            what = f"its position {positions[j].tolist()} or axis {axes[j].tolist()} is not finite"
+        elif not np.all(np.isfinite(curve[:, j])):
+            what = (
+                "its steady bollard thrust is not finite at some command (its motor, "
+                "propeller and supply constants overflow)"
+            )
+        elif not np.all(np.isfinite(B[:, j])) or np.linalg.norm(B[:3, j]) == 0:
+            what = f"its column of B is degenerate ({B[:, j].tolist()})"
+        if what is not None:
+            raise UrblcError(f"thrust allocation: thruster {j + 1} (in overlay order): {what}")

@@ -91,7 +91,11 @@ def read_urdf(path: Path) -> UrdfInfo:
     import yourdfpy  # lazy: pulls trimesh (~0.7 s)
     from lxml import etree  # yourdfpy's own XML parser
 
-    if not path.exists():
+    try:
+        missing = not path.exists()
+    except (OSError, ValueError):  # a name too long, say: read_text says what is wrong
+        missing = False
+    if missing:
         raise SpecError(path, None, "URDF file not found")
     text = read_text(path)
     try:  # XML errors first, with their line (yourdfpy would hide them)
@@ -126,6 +130,12 @@ def read_urdf(path: Path) -> UrdfInfo:
     robot = urdf.robot
     if not robot.links:
         raise SpecError(path, None, "URDF has no links")
+    if not any(link.inertial is not None and link.inertial.mass > 0 for link in robot.links):
+        raise SpecError(
+            path,
+            None,
+            "the vehicle has no mass: every link's <inertial> <mass> is 0 or missing",
+        )
     for joint in robot.joints:
         if joint.type != "fixed":
             raise SpecError(
@@ -161,8 +171,91 @@ def read_urdf(path: Path) -> UrdfInfo:
     return UrdfInfo(path, text, robot.name, roots[0], links, collisions, shapes)
 
 
+LIMIT = 1e9  # the largest magnitude of a URDF number (lengths [m], masses [kg], inertias)
+ANGLE_LIMIT = 1e3  # [rad] the largest magnitude of an <origin> angle
+INERTIA_TOLERANCE = 1e-4  # of the largest principal moment: round-off of printed inertias
+
+# (element, attribute) -> (how many numbers, what they must be): every number urblc reads
+_NUMBERS = {
+    ("origin", "xyz"): (3, "3 finite numbers [m], each at most 1e9 in magnitude"),
+    ("origin", "rpy"): (3, "3 finite angles [rad], each at most 1000 in magnitude"),
+    ("axis", "xyz"): (3, "3 finite numbers, each at most 1e9 in magnitude"),
+    ("box", "size"): (3, "3 non-negative numbers [m], each at most 1e9"),
+    ("cylinder", "radius"): (1, "a non-negative number [m], at most 1e9"),
+    ("cylinder", "length"): (1, "a non-negative number [m], at most 1e9"),
+    ("sphere", "radius"): (1, "a non-negative number [m], at most 1e9"),
+    ("mesh", "scale"): (3, "3 finite numbers, each at most 1e9 in magnitude"),
+    **{
+        ("inertia", name): (1, "a finite number [kg·m²], at most 1e9 in magnitude")
+        for name in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+    },
+}
+_NON_NEGATIVE = {"box", "cylinder", "sphere"}
+
+
+def _numbers_ok(tag: str, attr: str, text: str, count: int) -> bool:
+    parts = text.split()
+    try:
+        values = [float(part) for part in parts]
+    except ValueError:
+        return False
+    limit = ANGLE_LIMIT if attr == "rpy" else LIMIT
+    low = 0.0 if tag in _NON_NEGATIVE else -limit
+    return len(values) == count and all(low <= v <= limit for v in values)  # NaN fails
+
+
+def _check_numbers(path: Path, element, key: str) -> None:
+    """Every number urblc reads under a <link> or <joint>: finite, in range, with its line."""
+    for child in element.iter():
+        for attr, text in child.attrib.items():
+            expected = _NUMBERS.get((child.tag, attr))
+            if expected is not None and not _numbers_ok(child.tag, attr, text, expected[0]):
+                raise SpecError(
+                    path,
+                    key,
+                    f"<{child.tag}> {attr} must be {expected[1]}, got {text!r}",
+                    child.sourceline,
+                )
+
+
+def _check_inertia(path: Path, inertia, key: str) -> None:
+    """A rigid body's inertia: positive semi-definite, its principal moments a triangle.
+
+    (Each principal moment at most the sum of the other two, within round-off.)
+    """
+    get = {
+        name: float(inertia.get(name, "0")) for name in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+    }
+    matrix = np.array(
+        [
+            [get["ixx"], get["ixy"], get["ixz"]],
+            [get["ixy"], get["iyy"], get["iyz"]],
+            [get["ixz"], get["iyz"], get["izz"]],
+        ]
+    )
+    moments = np.linalg.eigvalsh(matrix)  # ascending
+    tol = INERTIA_TOLERANCE * max(abs(moments[-1]), abs(moments[0]))
+    text = ", ".join(f"{m:.6g}" for m in moments)
+    if moments[0] < -tol:
+        raise SpecError(
+            path,
+            key,
+            f"<inertia> is not positive semi-definite: its principal moments are ({text}) "
+            "kg·m², and a rigid body has none below 0",
+            inertia.sourceline,
+        )
+    if moments[2] > moments[0] + moments[1] + tol:
+        raise SpecError(
+            path,
+            key,
+            f"<inertia> has principal moments ({text}) kg·m²: the largest exceeds the sum of "
+            "the other two, which no rigid body does (triangle inequality)",
+            inertia.sourceline,
+        )
+
+
 def _check_structure(path: Path, root) -> None:
-    """What yourdfpy and urdfdom report badly (or on stderr): names, links, masses."""
+    """What yourdfpy and urdfdom report badly (or on stderr): names, links, masses, numbers."""
     links: dict[str, int] = {}
     for link in root.findall("link"):  # <robot>'s own children (not <transmission>'s)
         name = link.get("name")
@@ -194,6 +287,17 @@ def _check_structure(path: Path, root) -> None:
                     f"mass must be a non-negative number of kg, got {text!r}",
                     mass.sourceline,
                 )
+            if value > LIMIT:
+                raise SpecError(
+                    path,
+                    f"link {name}",
+                    f"mass must be at most 1e9 kg, got {text!r}",
+                    mass.sourceline,
+                )
+        _check_numbers(path, link, f"link {name}")
+        inertia = link.find("inertial/inertia")
+        if inertia is not None:
+            _check_inertia(path, inertia, f"link {name}")
     joints: dict[str, int] = {}
     parents: dict[str, str] = {}
     for joint in root.findall("joint"):
@@ -210,6 +314,7 @@ def _check_structure(path: Path, root) -> None:
                 joint.sourceline,
             )
         joints[name] = joint.sourceline
+        _check_numbers(path, joint, f"joint {name}")
         for end in ("parent", "child"):
             element = joint.find(end)
             target = element.get("link") if element is not None else None
@@ -252,8 +357,9 @@ def link_placement(model, path: Path, link: str, key: str, line: int | None, ove
 
     if not model.existFrame(link, pin.FrameType.BODY):
         names = sorted(f.name for f in model.frames if f.type == pin.FrameType.BODY)
+        shown = key if key.isprintable() else repr(key)  # a message is one line
         raise SpecError(
-            overlay, key, f"no link '{link}' in {path.name}; links are: {', '.join(names)}", line
+            overlay, shown, f"no link {link!r} in {path.name}; links are: {', '.join(names)}", line
         )
     frame = model.frames[model.getFrameId(link, pin.FrameType.BODY)]
     return frame.placement

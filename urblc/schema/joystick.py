@@ -39,6 +39,14 @@ INPUT_KEYS = ("axis", "minus_axis", "trigger", "button", "minus_button")
 def _index(value: Any) -> Any:
     if isinstance(value, bool):
         raise ValueError("expected an integer index, not a boolean")
+    if isinstance(value, str | bytes):
+        try:
+            int(value)
+        except ValueError:
+            raise ValueError(
+                "Input should be a valid integer, unable to parse string as an integer"
+            ) from None
+        raise ValueError("expected an integer index, not a string (write it without quotes)")
     return value
 
 

@@ -24,7 +24,10 @@ from pydantic import BeforeValidator, Field, model_validator
 
 from urblc.errors import SpecError
 from urblc.schema.yamlio import LineMap, load_yaml, validate
-from urblc.spec import Frozen, Positive
+from urblc.spec import Finite, Frozen, not_a_number
+
+MAX_DURATION = 1e8  # [s] (about three years) the longest segment or run a profile asks for
+Duration = Annotated[Finite, Field(gt=0, le=MAX_DURATION)]
 
 AXES = ("surge", "sway", "heave", "roll", "pitch", "yaw")
 
@@ -32,13 +35,8 @@ AXES = ("surge", "sway", "heave", "roll", "pitch", "yaw")
 def _unit(value: Any, what: str = "") -> float:
     if isinstance(value, bool):
         raise ValueError(f"expected a number in [-1, 1]{what}, not a boolean")
-    if isinstance(value, str):
-        try:
-            value = float(value)
-        except ValueError:
-            raise ValueError(
-                f"Input should be a valid number, unable to parse string as a number{what}"
-            ) from None
+    if isinstance(value, str | bytes):
+        raise ValueError(not_a_number(value, what))
     if not isinstance(value, int | float) or value != value:
         raise ValueError(f"Input should be a valid number{what}")
     if value > 1:
@@ -74,7 +72,7 @@ class Demand(Frozen):
 class Segment(Frozen):
     """A time slice with constant or linearly ramped commands."""
 
-    duration: Positive = Field(description="length of the segment [s]")
+    duration: Duration = Field(description="length of the segment [s], at most 1e8")
     demand: Demand | None = Field(None, description="6-DOF demand, through the allocation")
     thrusters: dict[str, Value] | None = Field(
         None, description="per-thruster commands u ∈ [−1, 1] by thruster name (others 0)"
@@ -91,8 +89,8 @@ class ProfileSpec(Frozen):
     """A whole profile file."""
 
     description: str = Field("", description="free text")
-    duration: Positive | None = Field(
-        None, description="default run length [s]; default: the segments"
+    duration: Duration | None = Field(
+        None, description="default run length [s], at most 1e8; default: the segments"
     )
     segments: list[Segment] = Field(min_length=1, description="segments in time order")
 
@@ -124,7 +122,7 @@ class LoadedProfile:
                 if name not in names:
                     raise self.lines.error(
                         ("segments", i, "thrusters", name),
-                        f"no thruster '{name}' on this vehicle; thrusters are: {', '.join(names)}",
+                        f"no thruster {name!r} on this vehicle; thrusters are: {', '.join(names)}",
                     )
 
     def sample(self, times: np.ndarray, names: list[str]) -> tuple[np.ndarray, np.ndarray]:

@@ -107,9 +107,19 @@ def table(model: type[BaseModel]) -> str:
     return "\n".join(rows)
 
 
+LIMITS = (
+    "Every number is finite and at most 1e9 in magnitude, unless its row states a tighter "
+    "bound (YAML's `.inf` and `.nan` are refused); integers are below 1e18 in magnitude "
+    '(write larger ones as floats, `1.0e+20`). Numbers are numbers: a quoted `"0.5"` or a '
+    "boolean (`yes`, `on`) is refused, and `1e-6` is read as a number (as YAML 1.2 does). "
+    "A YAML file is at most 1 MiB (a URDF 16 MiB) and a regular file, nests at most 100 "
+    "levels, and its aliases (`*name`) may repeat at most 100 000 nodes."
+)
+
+
 def reference() -> str:
-    """All the tables, one section each."""
-    parts = []
+    """All the tables, one section each, after the bounds every number keeps."""
+    parts = [f"{LIMITS}\n"]
     for title, model in SECTIONS:
         doc = (model.__doc__ or "").strip().splitlines()[0]
         parts.append(f"### {title}\n\n{doc}\n\n{table(model)}\n")

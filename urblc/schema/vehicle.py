@@ -7,6 +7,7 @@ documented for users in ``docs/vehicle-format.md``.
 from __future__ import annotations
 
 import copy
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Any
@@ -19,46 +20,94 @@ from urblc.models.propeller.schema import Thruster
 from urblc.schema.joystick import JoystickSpec
 from urblc.schema.presets import apply_preset
 from urblc.schema.yamlio import KeyPath, LineMap, load_yaml, validate
-from urblc.spec import Frozen, NonNegative, Positive, Vec3, _three_numbers
+from urblc.spec import Angles3, Finite, Frozen, Vec3, _three_numbers
 
 
 def _area(value: Any) -> Any:
-    """One area, or three (per axis): a list must be exactly three numbers."""
+    """One area, or three (per axis): a list must be exactly three numbers in range."""
     if isinstance(value, list | tuple):
-        return _three_numbers(value)
+        numbers = len(value) == 3 and all(
+            isinstance(item, int | float) and not isinstance(item, bool) for item in value
+        )
+        if not numbers:
+            _three_numbers(value)  # says what the shape must be
+        if not all(0 <= item <= MAX_AREA for item in value):  # NaN fails too
+            raise ValueError("expected 3 areas [A_x, A_y, A_z], each from 0 to 1000 m²")
+    return value
+
+
+# Physically generous bounds (SI units): no underwater vehicle comes near them, but a typo
+# (an exponent too many) or a value meant for other units is caught.
+MAX_DENSITY = 1e5  # [kg/m³] osmium is 2.3e4
+MAX_GRAVITY = 1e3  # [m/s²] Jupiter's is 24.8
+MAX_VOLUME = 1e5  # [m³] the largest submarines displace ~5e4
+MAX_AREA = 1e3  # [m²]
+MAX_COEFFICIENT = 1e9  # drag coefficients, in their units
+MIN_PERIOD = 1e-6  # [s] the shortest step, control or output period
+MAX_PERIOD = 1e4  # [s] the longest (2.8 h)
+MAX_TOLERANCE = 1.0  # local error per step, in the state's units
+NAME_PATTERN = r"^[A-Za-z0-9_-][A-Za-z0-9_.-]{0,99}$"  # a file name, never a path
+
+Density = Annotated[Finite, Field(gt=0, le=MAX_DENSITY)]
+Area = Annotated[Finite, Field(ge=0, le=MAX_AREA)]
+Coefficient = Annotated[Finite, Field(ge=0, le=MAX_COEFFICIENT)]
+Period = Annotated[Finite, Field(ge=MIN_PERIOD, le=MAX_PERIOD)]
+
+
+def _safe_name(value: Any) -> Any:
+    """The vehicle name becomes the artifact's file name (``<name>.urblc``): no paths."""
+    if isinstance(value, str) and not re.fullmatch(NAME_PATTERN, value):
+        raise ValueError(
+            "expected a name of at most 100 letters, digits, '_', '.' and '-', not starting "
+            "with '.' (it names the build artifact <name>.urblc; no '/' or path)"
+        )
+    return value
+
+
+def _path_text(value: Any) -> Any:
+    """A path the operating system can be asked about: not empty, no NUL, not huge."""
+    if isinstance(value, str) and (not value or "\0" in value or len(value) > 4096):
+        raise ValueError(
+            "expected a file path: not empty, no NUL character, at most 4096 characters"
+        )
     return value
 
 
 class Water(Frozen):
     """The fluid the vehicle is in (force models add keys of their own: surface, depth, …)."""
 
-    density: Positive = Field(1000.0, description="fluid density [kg/m³]")
-    gravity: Positive = Field(9.81, description="gravitational acceleration, along world −z [m/s²]")
+    density: Density = Field(1000.0, description="fluid density [kg/m³], at most 1e5")
+    gravity: Annotated[Finite, Field(gt=0, le=MAX_GRAVITY)] = Field(
+        9.81, description="gravitational acceleration, along world −z [m/s²], at most 1000"
+    )
 
 
 class LinkHydro(Frozen):
     """Field terms of one URDF link (paper eq. 1-3): buoyancy, linear and rotational drag."""
 
-    density: Positive | None = Field(
-        None, description="mean density of the link [kg/m³]; volume = mass / density"
+    density: Density | None = Field(
+        None, description="mean density of the link [kg/m³], at most 1e5; volume = mass / density"
     )
-    volume: NonNegative | None = Field(None, description="displaced volume [m³]")
+    volume: Annotated[Finite, Field(ge=0, le=MAX_VOLUME)] | None = Field(
+        None, description="displaced volume [m³], at most 1e5"
+    )
     center_of_buoyancy: Vec3 | None = Field(
         None,
         description="centre of buoyancy in the link frame [m]; default: the link's centre of mass",
     )
-    drag_area: Annotated[
-        NonNegative | tuple[NonNegative, NonNegative, NonNegative], BeforeValidator(_area)
-    ] = Field(
+    drag_area: Annotated[Area | tuple[Area, Area, Area], BeforeValidator(_area)] = Field(
         0.0,
         description="cross-sectional area A of eq. 2 [m²]: one number (any direction), or "
-        "[A_x, A_y, A_z], the areas facing motion along the link's x, y and z (paper 5.2.1)",
+        "[A_x, A_y, A_z], the areas facing motion along the link's x, y and z (paper 5.2.1); "
+        "each at most 1000",
     )
-    drag_coefficient: NonNegative = Field(
-        0.0, description="linear drag coefficient ν of eq. 2 [N·s/m³]: force = −ν A v"
+    drag_coefficient: Coefficient = Field(
+        0.0, description="linear drag coefficient ν of eq. 2 [N·s/m³]: force = −ν A v; at most 1e9"
     )
-    rotational_drag: NonNegative = Field(
-        0.0, description="rotational drag coefficient k of eq. 3 [N·m·s/rad]: torque = −k ω"
+    rotational_drag: Coefficient = Field(
+        0.0,
+        description="rotational drag coefficient k of eq. 3 [N·m·s/rad]: torque = −k ω; "
+        "at most 1e9",
     )
 
     @model_validator(mode="after")
@@ -73,17 +122,18 @@ class LinkHydro(Frozen):
 class Simulation(Frozen):
     """Default time steps and accuracy of a run (the CLI may override them)."""
 
-    step: Positive = Field(0.1, description="largest integrator step [s]")
-    control_period: Positive = Field(
-        0.02, description="commands are sampled and held for this period [s]"
+    step: Period = Field(0.1, description="largest integrator step [s], 1e-6 to 1e4")
+    control_period: Period = Field(
+        0.02, description="commands are sampled and held for this period [s], 1e-6 to 1e4"
     )
-    output_period: Positive = Field(
-        0.1, description="one CSV row per this period [s]; a multiple of control_period"
+    output_period: Period = Field(
+        0.1,
+        description="one CSV row per this period [s], 1e-6 to 1e4; a multiple of control_period",
     )
-    tolerance: NonNegative = Field(
+    tolerance: Annotated[Finite, Field(ge=0, le=MAX_TOLERANCE)] = Field(
         1e-6,
         description="local error per step [m, rad, m/s, rad/s; voltage in units of the "
-        "supply]; 0 = fixed steps of 'step'",
+        "supply], at most 1; 0 = fixed steps of 'step'",
     )
 
 
@@ -91,7 +141,10 @@ class InitialPose(Frozen):
     """Where a run starts, at rest."""
 
     position: Vec3 = Field((0.0, 0.0, 0.0), description="position in the world (ENU) [m]")
-    rpy: Vec3 = Field((0.0, 0.0, 0.0), description="roll, pitch, yaw (fixed axes x-y-z) [rad]")
+    rpy: Angles3 = Field(
+        (0.0, 0.0, 0.0),
+        description="roll, pitch, yaw (fixed axes x-y-z) [rad], each at most 1000 in magnitude",
+    )
 
 
 class Defaults(Frozen):
@@ -108,9 +161,14 @@ class Defaults(Frozen):
 class VehicleSpec(Frozen):
     """A whole overlay file."""
 
-    name: str = Field(description="vehicle name")
+    name: Annotated[str, BeforeValidator(_safe_name)] = Field(
+        description="vehicle name: letters, digits, '_', '.' and '-' (at most 100, not starting "
+        "with '.'); the build artifact is <name>.urblc"
+    )
     description: str = Field("", description="free text")
-    urdf: str = Field(description="path of the URDF, relative to this file")
+    urdf: Annotated[str, BeforeValidator(_path_text)] = Field(
+        description="path of the URDF, relative to this file"
+    )
     water: Water = Field(Water(), description="the fluid (see `water`)")
     defaults: Defaults = Field(
         Defaults(),
@@ -124,7 +182,7 @@ class VehicleSpec(Frozen):
     )
     simulation: Simulation = Field(Simulation(), description="run sampling and accuracy")
     initial: InitialPose = Field(InitialPose(), description="start pose of a run (at rest)")
-    profiles: str = Field(
+    profiles: Annotated[str, BeforeValidator(_path_text)] = Field(
         "profiles", description="folder of command profiles, relative to this file"
     )
     joystick: JoystickSpec = Field(
