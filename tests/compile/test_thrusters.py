@@ -262,3 +262,17 @@ def test_a_thruster_without_thrust_makes_its_axes_uncontrolled_not_a_warning(blu
         alloc = allocation(params, bluerov2.thruster_axes, bluerov2.thruster_positions, bluerov2.cg)
     assert np.all(alloc.wrench_max == 0.0)
     np.testing.assert_array_equal(alloc.demand_to_command(np.ones(6)), 0.0)
+
+
+def test_the_vehicle_s_allocation_error_names_its_overlay(bluerov2):
+    """Through CompiledVehicle (as `urblc build` and an artifact's load meet it)."""
+    import dataclasses
+
+    from urblc.errors import UrblcError
+
+    axes = bluerov2.thruster_axes.copy()
+    axes[0] = 0.0
+    with pytest.raises(UrblcError) as err:
+        dataclasses.replace(bluerov2, thruster_axes=axes)
+    assert str(err.value).startswith(f"{bluerov2.source}: thrust allocation: thruster 1 ")
+    assert "\n" not in str(err.value)

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from urblc.compile.thrusters import Allocation, allocation
+from urblc.errors import UrblcError
 from urblc.models.base import CompileContext, CompiledModel, LinkField, centre_of_buoyancy
 from urblc.models.propeller.params import TABLE_ROTOR_INERTIA, ThrusterParams, thruster_params
 
@@ -83,7 +84,10 @@ class CompiledVehicle:
     allocation: Allocation = field(init=False)
 
     def __post_init__(self) -> None:
-        alloc = allocation(self.thrusters, self.thruster_axes, self.thruster_positions, self.cg)
+        try:
+            alloc = allocation(self.thrusters, self.thruster_axes, self.thruster_positions, self.cg)
+        except UrblcError as err:  # name the overlay the layout came from
+            raise UrblcError(f"{self.source}: {err}" if self.source else str(err)) from None
         object.__setattr__(self, "allocation", alloc)
 
     def params(self, name: str) -> Any:
