@@ -137,6 +137,7 @@ def open_page(page: Path, fragment: str, screenshot: Path, budget_ms: int = 4000
         "state": json.loads(html.unescape(match.group(1))),
         "console": [line for line in console if DRIVER_NOTICE not in line],
         "image": read_png(screenshot),
+        "dom": run.stdout,
     }
 
 
@@ -160,12 +161,12 @@ def pages(bluerov2, artefacts):
     design, playback = artefacts / "design.html", artefacts / "playback.html"
     write_html(design, design_view(bluerov2))
     write_html(playback, playback_view(bluerov2, csv))
-    head = csv.read_text().splitlines()[0].split(",")
+    lines = [line for line in csv.read_text().splitlines() if not line.startswith("#")]
     return {
         "design": design,
         "playback": playback,
-        "head": head,
-        "table": np.loadtxt(csv, delimiter=",", skiprows=1),
+        "head": lines[0].split(","),
+        "table": np.loadtxt(lines[1:], delimiter=","),
     }
 
 
@@ -256,14 +257,15 @@ def test_playback_plays_on_open(pages, artefacts):
 
 
 def sand_pixels(image: np.ndarray) -> int:
-    """The sea floor's colour (0xb89a64 at 55 % over the background)."""
+    """The sea floor's colour (0xb89a64 at 55 % over the background: about 194 186 161),
+    not the foam's yellow."""
     r, g, b = (image[..., k].astype(int) for k in range(3))
-    return int(np.sum((r > g + 8) & (g > b + 8) & (r > 150) & (b < 170)))
+    return int(np.sum((r > g + 3) & (g > b + 15) & (r > 170) & (b > 120)))
 
 
-def test_a_run_on_the_sea_floor_draws_the_floor_not_the_far_surface(bluerov2, artefacts):
-    """Driven down from 0.6 m over the floor: the floor is drawn under it; the surface,
-    29 m up, is named in the panel only."""
+def test_a_run_on_the_sea_floor_draws_the_floor_under_it(bluerov2, artefacts):
+    """Driven down from 0.6 m over the floor: the floor is drawn under it, with its grid;
+    the surface, 29 m up, out of the picture, has the only other grid."""
     u = bluerov2.allocation.demand_to_command(np.array([0.0, 0.0, -0.5, 0.0, 0.0, 0.0]))
     traj = simulate(bluerov2, ConstantSource(u), 4.0, position=np.array([0.0, 0.0, -29.4]))
     csv = artefacts / "floor.csv"
@@ -272,6 +274,101 @@ def test_a_run_on_the_sea_floor_draws_the_floor_not_the_far_surface(bluerov2, ar
     write_html(page, playback_view(bluerov2, csv))
     result = open_page(page, "t=4", artefacts / "floor.png")
     assert result["console"] == [] and result["state"]["errors"] == []
-    assert result["state"]["planes"] == ["sea floor"]
+    assert result["state"]["planes"] == ["water surface", "sea floor"]
+    assert result["state"]["grids"] == [0, -30]
     assert sand_pixels(result["image"]) > 5000
     assert yellow_pixels(result["image"]) > 300
+
+
+def thruster_pixels(image: np.ndarray) -> int:
+    """The BlueROV2's thruster housings (rgba 0.05 0.1 0.35), lit, or behind a see-through
+    plate: dark blue (not the brighter z axis)."""
+    r, g, b = (image[..., k].astype(int) for k in range(3))
+    return int(np.sum((b >= 35) & (b <= 130) & (b > r + 20) & (b > g + 18)))
+
+
+def test_the_side_plates_do_not_hide_the_thrusters(pages, artefacts):
+    """The design view with its see-through side plates shows far more of the thruster
+    housings than the same page with the plates drawn solid."""
+    page = pages["design"].read_text()
+    assert '"see_through":true' in page
+    solid = artefacts / "design-solid.html"
+    solid.write_text(page.replace('"see_through":true', '"see_through":false'))
+    through = open_page(pages["design"], "", artefacts / "design.png")
+    hidden = open_page(solid, "", artefacts / "design-solid.png")
+    assert through["console"] == hidden["console"] == []
+    seen, unseen = thruster_pixels(through["image"]), thruster_pixels(hidden["image"])
+    assert seen > 1.3 * unseen and seen - unseen > 1500, (seen, unseen)
+    assert yellow_pixels(through["image"]) > 500  # the foam stays opaque
+    assert (
+        "drawn see-through so that the thrusters show: side_plate_left, side_plate_right"
+        in (through["dom"])
+    )
+
+
+@pytest.fixture(scope="module")
+def forward(bluerov2, artefacts):
+    """A 20 s forward run (about 20 m long), interrupted, with the CSV's metadata."""
+    from urblc.record.meta import header_lines, interrupted_line
+    from urblc.view.html import page_data
+
+    profile = find_profile(bluerov2, "forward")
+    traj = simulate(bluerov2, ProfileSource(profile, bluerov2, 0.05, 20.0), 20.0)
+    csv = artefacts / "forward.csv"
+    write_csv(bluerov2, traj, csv)
+    rows = "".join(line for line in csv.open() if not line.startswith("#"))
+    csv.write_text("\n".join(header_lines(bluerov2)) + "\n" + rows + interrupted_line(20.0) + "\n")
+    page = artefacts / "forward.html"
+    write_html(page, playback_view(bluerov2, csv))
+    return page, page_data(page.read_text())
+
+
+def vehicle_pixels(image: np.ndarray) -> int:
+    """The vehicle's dark plates and enclosures in the 3-D part of the picture (not under
+    the panel, the legend or the controls)."""
+    return int(np.sum(np.all(image[100:700, 430:, :3] < 70, axis=-1)))
+
+
+def test_the_whole_path_keeps_the_vehicle_visible(forward, artefacts):
+    """Framing a 20 m path would leave the 0.6 m vehicle a few pixels across: it is drawn
+    scaled up to min_vehicle_pixels, by the factor the data predicts, and says so."""
+    page, data = forward
+    camera = data["camera"]
+    path = np.reshape(data["trajectory"]["position"], (-1, 3))
+    lo, hi = np.array(data["vehicle"]["bounds"]["min"]), np.array(data["vehicle"]["bounds"]["max"])
+    size = np.linalg.norm(hi - lo)
+    low, high = path.min(axis=0), path.max(axis=0)
+    tan = np.tan(np.radians(camera["fov"]) / 2)
+    distance = camera["margin"] * (np.linalg.norm(high - low) + 2 * size) / 2 / tan
+    eye = (low + high) / 2 + distance * np.array(camera["direction"])
+    k = int(np.searchsorted(data["trajectory"]["time"], 10.0))
+    result = open_page(page, "t=10&view=path", artefacts / "forward-path.png")
+    state = result["state"]
+    assert result["console"] == [] and state["errors"] == []
+    height = state["viewport"][1]  # the canvas's height in CSS pixels (not quite SIZE[1])
+    assert 0.6 * SIZE[1] < height <= SIZE[1]
+    pixels = size / (2 * np.linalg.norm(eye - path[k]) * tan) * height
+    assert pixels < 20, "life size, the vehicle would be a dot"
+    assert state["vehicleScale"] == pytest.approx(camera["min_vehicle_pixels"] / pixels, rel=1e-3)
+    scale = state["vehicleScale"]
+    readout = f"{float(f'{scale:.2g}'):g}\u00d7 life size, to stay visible"  # view.js's rounding
+    assert f'<td id="readout-scale">{readout}</td>' in html.unescape(result["dom"])
+    life = artefacts / "forward-life-size.html"
+    life.write_text(page.read_text().replace('"min_vehicle_pixels":80', '"min_vehicle_pixels":0'))
+    tiny = open_page(life, "t=10&view=path", artefacts / "forward-life-size.png")
+    assert tiny["state"]["vehicleScale"] == 1
+    scaled, dot = (vehicle_pixels(r["image"]) for r in (result, tiny))
+    assert scaled > 400 and scaled > 10 * dot, (scaled, dot)
+    # close up (following), life size
+    near = open_page(page, "t=10", artefacts / "forward-t10.png")["state"]
+    assert near["vehicleScale"] == 1
+
+
+def test_an_interrupted_run_says_so_in_the_readout(forward, artefacts):
+    page, data = forward
+    assert data["trajectory"]["interrupted"] == 20.0
+    result = open_page(page, "t=5", artefacts / "forward-t5.png")
+    dom = html.unescape(result["dom"])
+    assert '<td id="readout-interrupted">interrupted at 20 s</td>' in dom
+    assert "forward.csv (interrupted at 20 s)</h1>" in dom
+    assert '<td id="readout-time">5.00 s of 20.00 s</td>' in dom

@@ -45,10 +45,15 @@ def playback(bluerov2_urbl, yaw_run):
     return playback_view(bluerov2_urbl, yaw_run[1])
 
 
-def read_table(path):
+def rows_text(path) -> str:
+    """A run's CSV without its ``#`` metadata lines: the header row and the rows."""
     with open(path) as stream:
-        head = stream.readline().strip().split(",")
-    return head, np.loadtxt(path, delimiter=",", skiprows=1)
+        return "".join(line for line in stream if not line.startswith("#"))
+
+
+def read_table(path):
+    lines = rows_text(path).splitlines()
+    return lines[0].split(","), np.loadtxt(lines[1:], delimiter=",", ndmin=2)
 
 
 def urdf_links(vehicle):
@@ -329,8 +334,8 @@ def test_a_csv_of_another_vehicle_or_no_trajectory_is_refused(bluerov2, yaw_run,
     with pytest.raises(UrblcError, match="not found"):
         playback_view(bluerov2, tmp_path / "absent.csv")
     garbage = tmp_path / "garbage.csv"
-    garbage.write_text("time [s],x [m]\n0,abc\n")
-    with pytest.raises(UrblcError, match="not a urblc trajectory CSV"):
+    garbage.write_text(",".join(head) + "\n" + ",".join(["abc"] * len(head)) + "\n")
+    with pytest.raises(UrblcError, match=r"garbage\.csv:2: time \[s\]: expected a number"):
         playback_view(bluerov2, garbage)
     t = np.array([0.0, 1.0, 1.0])
     arrays = {"time": t, "position": np.zeros((3, 3)), "quaternion": np.tile([0, 0, 0, 1], (3, 1))}
@@ -340,3 +345,263 @@ def test_a_csv_of_another_vehicle_or_no_trajectory_is_refused(bluerov2, yaw_run,
     arrays["position"] = np.array([[0, 0, 0], [0, np.nan, 0], [0, 0, 0]])
     with pytest.raises(UrblcError, match="position has values that are not finite"):
         playback_view(bluerov2, arrays)
+
+
+# ------------------------------------------------------------------ what the camera sees
+
+
+def rotation(q) -> np.ndarray:
+    x, y, z, w = q
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def local_box(visual) -> tuple[np.ndarray, np.ndarray]:
+    """Half extents and centre of a visual in its own frame (a mesh: its bounding box)."""
+    if visual["shape"] == "box":
+        return np.array(visual["size"]) / 2, np.zeros(3)
+    if visual["shape"] == "cylinder":
+        r = visual["radius"]
+        return np.array([r, r, visual["length"] / 2]), np.zeros(3)
+    if visual["shape"] == "sphere":
+        return np.full(3, visual["radius"]), np.zeros(3)
+    vertices = np.reshape(visual["vertices"], (-1, 3))
+    lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+    return (hi - lo) / 2, (hi + lo) / 2
+
+
+def inside(visual, points) -> np.ndarray:
+    """Which points (…×3, root frame) lie in the visual's shape as the page draws it."""
+    local = (np.asarray(points) - visual["position"]) @ rotation(visual["quaternion"])
+    if visual["shape"] == "cylinder":
+        radial = local[..., 0] ** 2 + local[..., 1] ** 2
+        return (np.abs(local[..., 2]) <= visual["length"] / 2) & (radial <= visual["radius"] ** 2)
+    if visual["shape"] == "sphere":
+        return np.sum(local**2, axis=-1) <= visual["radius"] ** 2
+    half, middle = local_box(visual)
+    return np.all(np.abs(local - middle) <= half, axis=-1)
+
+
+def default_camera(data) -> np.ndarray:
+    """Where the page puts the camera of the design view (view.js frame(), from the data)."""
+    camera, bounds = data["camera"], data["vehicle"]["bounds"]
+    lo, hi = np.array(bounds["min"]), np.array(bounds["max"])
+    size = max(float(np.linalg.norm(hi - lo)), 0.05)
+    half_fov = math.radians(camera["fov"]) / 2
+    distance = camera["margin"] * camera["design_frame"] * size / 2 / math.tan(half_fov)
+    return (lo + hi) / 2 + distance * np.array(camera["direction"])
+
+
+def shown(data, honour_see_through: bool = True) -> dict[str, float]:
+    """Per thruster, the share of points in its housing with a clear line to the default
+    camera: a line through a drawn-opaque part (opacity >= 0.75, not a thruster's housing)
+    is hidden. Sampled every ~1.3 mm, by point containment (not scene.py's ray casting)."""
+    camera = default_camera(data)
+    visuals = [v for link in data["vehicle"]["links"] for v in link["visuals"]]
+    thrusters = data["vehicle"]["thrusters"]
+    housings = [
+        min(
+            (v for v in visuals if inside(v, np.array(t["position"]))),
+            key=lambda v: max(local_box(v)[0]),
+        )
+        for t in thrusters
+    ]
+
+    def drawn_opacity(v) -> float:  # as view.js draws it
+        if honour_see_through and v.get("see_through"):
+            return min(v["color"][3], data["camera"]["see_through_opacity"])
+        return v["color"][3]
+
+    hiding = [v for v in visuals if all(v is not h for h in housings) and drawn_opacity(v) >= 0.75]
+    steps = np.linspace(0.0, 1.0, 1500)[1:]
+    out = {}
+    for thruster, housing in zip(thrusters, housings, strict=True):
+        half, middle = local_box(housing)
+        grid = np.linspace(-0.8, 0.8, 5)
+        local = np.array([[a, b, c] for a in grid for b in grid for c in grid]) * half + middle
+        points = local @ rotation(housing["quaternion"]).T + housing["position"]
+        points = points[inside(housing, points)]
+        lines = points[:, None, :] + steps[None, :, None] * (camera - points)[:, None, :]
+        hidden = np.zeros(len(points), dtype=bool)
+        for v in hiding:
+            hidden |= inside(v, lines).any(axis=1)
+        out[thruster["name"]] = float(1 - hidden.mean())
+    return out
+
+
+def test_every_thruster_shows_from_the_default_camera(design):
+    """The horizontal thrusters sit inside the frame, behind the side plates: the plates are
+    drawn see-through (outlined), the foam stays opaque, and from the default camera most
+    of every thruster's housing is in plain view."""
+    data = page_data(design)
+    vehicle = data["vehicle"]
+    assert vehicle["see_through"] == ["side_plate_left", "side_plate_right"]
+    flagged = [
+        link["name"] for link in vehicle["links"] for v in link["visuals"] if v.get("see_through")
+    ]
+    assert flagged == vehicle["see_through"]
+    visible = shown(data)
+    assert all(share >= 0.5 for share in visible.values()), visible
+    # without the see-through plates, the thrusters on the camera's side are hidden
+    hidden = shown(data, honour_see_through=False)
+    assert hidden["t1"] == hidden["t3"] == 0.0, hidden
+    # the camera looks from the front right, 40° above the vehicle
+    direction = np.array(data["camera"]["direction"])
+    assert np.linalg.norm(direction) == pytest.approx(1.0)
+    assert math.degrees(math.asin(direction[2])) == pytest.approx(39.8, abs=0.1)
+    assert direction[0] > 0 > direction[1]
+    assert data["camera"]["see_through_opacity"] <= 0.3
+
+
+def test_every_variant_shows_its_thrusters(bluerov2_fossen, bluerov2_urbl):
+    for vehicle in (bluerov2_fossen, bluerov2_urbl):
+        visible = shown(page_data(design_view(vehicle)))
+        assert all(share >= 0.5 for share in visible.values()), (vehicle.name, visible)
+
+
+def test_a_vehicle_with_nothing_in_the_way_has_nothing_see_through(bluerov2):
+    """Only what hides a thruster is made see-through: without the side plates, nothing."""
+    root = etree.fromstring(bluerov2.urdf_text.encode())
+    for link in root.iter("link"):
+        if link.get("name", "").startswith("side_plate"):
+            for visual in link.findall("visual"):
+                link.remove(visual)
+    vehicle = dataclasses.replace(bluerov2, urdf_text=etree.tostring(root, encoding="unicode"))
+    assert page_data(design_view(vehicle))["vehicle"]["see_through"] == []
+
+
+# ------------------------------------------------------------------ the world: grids
+
+
+def test_grids_only_at_the_surface_and_the_floor(bluerov2_urbl, playback):
+    """The run is 20 m deep in 30 m of water: a grid at the surface (z = 0) and one at the
+    floor (z = -30), each wide enough to be seen from the run, and none in between."""
+    data = page_data(playback)
+    planes = data["world"]["planes"]
+    assert [(p["name"], p["z"]) for p in planes] == [("water surface", 0.0), ("sea floor", -30.0)]
+    path = np.reshape(data["trajectory"]["position"], (-1, 3))
+    assert np.all(path[:, 2] < -19) and np.all(path[:, 2] > -21)
+    for plane in planes:
+        height = min(abs(plane["z"] - path[:, 2]))
+        half = plane["size"] / 2
+        assert half >= 4 * height  # reaches out four times its height from the run
+        assert np.all(np.abs(path[:, :2] - plane["centre"]).max(axis=0) < half - 1.0)
+        assert plane["size"] / plane["step"] == pytest.approx(round(plane["size"] / plane["step"]))
+        assert 12 <= plane["size"] / plane["step"] <= 60  # a readable grid
+        assert plane["step"] / 10 ** math.floor(math.log10(plane["step"])) in (1, 2, 5)
+
+
+def test_the_design_view_and_a_world_without_water_have_one_grid_under_the_vehicle(
+    bluerov2, design
+):
+    data = page_data(design)
+    (plane,) = data["world"]["planes"]
+    lowest = data["vehicle"]["bounds"]["min"][2]
+    assert plane["name"] == "grid" and lowest - 0.05 < plane["z"] < lowest
+    dry = dataclasses.replace(
+        bluerov2, models=tuple(m for m in bluerov2.models if m.name not in ("surface", "seabed"))
+    )
+    t = np.linspace(0, 2, 21)
+    arrays = {
+        "time": t,
+        "position": np.column_stack((t, 0 * t, -5 - t)),
+        "quaternion": np.tile([0, 0, 0, 1.0], (21, 1)),
+    }
+    data = page_data(playback_view(dry, arrays))
+    assert data["vehicle"]["water"] == {"surface": None, "floor": None}
+    (plane,) = data["world"]["planes"]
+    assert plane["name"] == "grid" and plane["z"] < -7 - 0.2  # under the lowest reach
+
+
+# ------------------------------------------------------------------ metadata, interruption
+
+
+def test_an_interrupted_run_says_when_it_stopped(bluerov2, bluerov2_urbl, yaw_run, tmp_path):
+    from urblc.record.meta import header_lines, interrupted_line
+
+    path = tmp_path / "stopped.csv"
+    path.write_text(
+        "\n".join(header_lines(bluerov2_urbl))
+        + "\n"
+        + rows_text(yaw_run[1])
+        + interrupted_line(4.25)
+    )
+    page = playback_view(bluerov2_urbl, path)
+    data = page_data(page)
+    assert data["trajectory"]["interrupted"] == 4.25
+    assert "<title>bluerov2-urbl: stopped.csv (interrupted at 4.25 s)</title>" in page
+    plain = tmp_path / "plain.csv"
+    plain.write_text(rows_text(yaw_run[1]))
+    assert page_data(playback_view(bluerov2_urbl, plain))["trajectory"]["interrupted"] is None
+    t = np.linspace(0, 1, 3)
+    arrays = {"time": t, "position": np.zeros((3, 3)), "quaternion": np.tile([0, 0, 0, 1], (3, 1))}
+    assert (
+        page_data(playback_view(bluerov2, {**arrays, "interrupted": 1.0}))["trajectory"][
+            "interrupted"
+        ]
+        == 1.0
+    )
+    with pytest.raises(UrblcError, match="interrupted at is not a finite number"):
+        playback_view(bluerov2, {**arrays, "interrupted": math.nan})
+
+
+def test_a_cut_off_line_is_a_note_on_the_page(bluerov2_urbl, yaw_run, tmp_path):
+    text = yaw_run[1].read_text()
+    path = tmp_path / "cut.csv"
+    path.write_text(text[:-20])
+    said: list[str] = []
+    data = page_data(playback_view(bluerov2_urbl, path, warn=said.append))
+    assert len(said) == 1 and "the last line is cut off" in said[0]
+    assert data["notes"] == said
+    with pytest.warns(UserWarning, match="the last line is cut off"):
+        playback_view(bluerov2_urbl, path)
+
+
+def test_a_csv_whose_metadata_names_another_vehicle_is_refused(
+    bluerov2, bluerov2_urbl, yaw_run, tmp_path
+):
+    """As a CSV with another vehicle's thrusters is: the metadata's digest is checked."""
+    from urblc.record.meta import header_lines, vehicle_digest
+
+    path = tmp_path / "urbl.csv"
+    path.write_text("\n".join(header_lines(bluerov2_urbl)) + "\n" + rows_text(yaw_run[1]))
+    assert page_data(playback_view(bluerov2_urbl, path))["vehicle"]["name"] == "bluerov2-urbl"
+    flown, other = vehicle_digest(bluerov2_urbl), vehicle_digest(bluerov2)
+    with pytest.raises(UrblcError) as err:
+        playback_view(bluerov2, path)  # the same thrusters, another vehicle
+    assert str(err.value) == (
+        f"{path}:3: vehicle_sha256: this run was flown by vehicle bluerov2-urbl "
+        f"({flown[:12]}…), not by vehicle bluerov2 ({other[:12]}…); view it with the vehicle "
+        "that flew it"
+    )
+
+
+def test_a_long_run_is_shown_at_every_kth_row(bluerov2, monkeypatch):
+    from urblc.view import trajectory
+
+    monkeypatch.setattr(trajectory, "MAX_FRAMES", 7)
+    t = np.linspace(0, 5, 51)
+    arrays = {
+        "time": t,
+        "position": np.column_stack((t, 0 * t, 0 * t)),
+        "quaternion": np.tile([0, 0, 0, 1.0], (51, 1)),
+        "thrust": np.tile(np.arange(6.0), (51, 1)),
+    }
+    said: list[str] = []
+    data = page_data(playback_view(bluerov2, arrays, warn=said.append))
+    shown_times = data["trajectory"]["time"]
+    assert shown_times == [*np.round(t[::8], 9).tolist(), 5.0]  # rows 0, 8, ..., 48 and 50
+    assert len(data["trajectory"]["thrust"][0]) == len(shown_times)
+    assert data["notes"] == [
+        "trajectory: 51 rows, more than the 7 a page plays; shown at every 8th row "
+        "(8 frames, the last row included)"
+    ]
+    assert said == data["notes"]
+    monkeypatch.setattr(trajectory, "MAX_FRAMES", 30)
+    data = page_data(playback_view(bluerov2, arrays, warn=said.append))
+    assert "shown at every 2nd row (26 frames, the last row included)" in data["notes"][0]

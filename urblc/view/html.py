@@ -17,10 +17,18 @@ Data block (all lengths in metres, root frame for the vehicle, world ENU for the
                         sphere: radius | mesh: vertices (flat), faces (flat), file;
                         placeholder boxes have "label"}]}],
                 thrusters: [{name, position, axis}], bounds: {min, max},
-                water: {surface, floor} (world heights [m]; null: none)
-    notes       what could not be drawn as given (missing meshes, ...)
+                water: {surface, floor} (world heights [m]; null: none),
+                see_through: [links with a visual drawn see-through; those visuals have
+                "see_through": true] (so that every thruster shows, ``scene.mark_see_through``)
+    camera      direction (from the framed point to the camera), fov [deg], margin,
+                design_frame, playback_frame (vehicle diagonals framed), min_vehicle_pixels,
+                see_through_opacity (``scene.CAMERA``)
+    world       planes: [{name ("water surface" | "sea floor" | "grid"), z, centre [x, y],
+                size, step}]: each drawn with a grid (``scene.world_data``)
+    notes       what could not be drawn as given (missing meshes, a cut-off CSV line, ...)
     trajectory  (playback) source, time [n], position [3n], quaternion [4n] (x y z w),
-                thrusters [names], thrust [m][n] in N (or null if the data has none)
+                thrusters [names], thrust [m][n] in N (or null if the data has none),
+                interrupted (the time [s] the run was stopped at, or null)
 """
 
 from __future__ import annotations
@@ -28,13 +36,14 @@ from __future__ import annotations
 import html
 import json
 import re
-from collections.abc import Mapping
+import warnings
+from collections.abc import Callable, Mapping
 from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from urblc.atomic import atomic_write
-from urblc.view.scene import vehicle_data
+from urblc.view.scene import CAMERA, vehicle_data, world_data
 from urblc.view.trajectory import trajectory_data
 
 if TYPE_CHECKING:
@@ -58,7 +67,9 @@ def design_view(
     ``urdf_dir``: where the URDF's relative mesh file names start (default: found from the
     vehicle's overlay file, if it still exists).
     """
-    data = {"kind": "design", **vehicle_data(vehicle, urdf_dir)}
+    scene = vehicle_data(vehicle, urdf_dir)
+    world = world_data(scene["vehicle"], None)
+    data = {"kind": "design", **scene, "camera": CAMERA, "world": world}
     return _page(data, title or f"{vehicle.name}: design view")
 
 
@@ -68,24 +79,46 @@ def playback_view(
     *,
     urdf_dir: Path | str | None = None,
     title: str | None = None,
+    warn: Callable[[str], None] | None = None,
 ) -> str:
     """The whole HTML page of the vehicle flying ``trajectory``.
 
-    ``trajectory``: a CSV written by ``urblc run`` (path), a ``Trajectory`` from
+    ``trajectory``: a CSV written by ``urblc run`` (its path, or the ``RunCsv`` that
+    ``urblc.record.plot.read_run`` read from it), a ``Trajectory`` from
     ``urblc.runtime.simulate.simulate`` (flown by this ``vehicle``), or a mapping with
     ``time`` [n], ``position`` [n×3], ``quaternion`` [n×4] (x, y, z, w) and optionally
-    ``thrust`` [n×m] in N, one column per thruster of the vehicle, in its order.
-    Raises ``UrblcError`` if the data is not a trajectory of this vehicle.
+    ``thrust`` [n×m] in N, one column per thruster of the vehicle, in its order, and
+    ``interrupted`` (the time [s] the run was stopped at).
+    Raises ``UrblcError`` if the data is not a trajectory of this vehicle. What the reader
+    forgave (a cut-off last line) is in the page's notes and goes to ``warn`` (by default
+    ``warnings.warn``).
     """
     traj = trajectory_data(vehicle, trajectory)
-    data = {"kind": "playback", **vehicle_data(vehicle, urdf_dir), "trajectory": traj}
-    return _page(data, title or f"{vehicle.name}: {traj['source']}")
+    scene = vehicle_data(vehicle, urdf_dir)
+    notes = traj.pop("notes")
+    for note in notes:
+        (warn or _warn)(note)
+    scene["notes"] += notes
+    data = {
+        "kind": "playback",
+        **scene,
+        "camera": CAMERA,
+        "world": world_data(scene["vehicle"], traj["position"]),
+        "trajectory": traj,
+    }
+    at = traj["interrupted"]
+    stopped = "" if at is None else f" (interrupted at {at:.6g} s)"
+    return _page(data, title or f"{vehicle.name}: {traj['source']}{stopped}")
 
 
 def write_html(path: Path | str, text: str) -> None:
     """Write a page atomically (a temp file renamed into place); ``UrblcError`` on failure."""
     with atomic_write(Path(path)) as out:
         out.write(text)
+
+
+def _warn(message: str) -> None:
+    warnings.warn(message, stacklevel=3)
 
 
 def page_data(page: str) -> dict:

@@ -12,6 +12,8 @@
   const data = JSON.parse(document.getElementById('urblc-data').textContent);
   const V = data.vehicle;
   const T = data.trajectory || null;
+  const C = data.camera; // direction, fov, margin, framings, minimum vehicle size, see-through
+  const W = data.world; // the planes: grids at the water surface and sea floor (or one grid)
   const playback = data.kind === 'playback' && T !== null;
   const stateEl = document.getElementById('urblc-state');
   const container = document.getElementById('urblc-view');
@@ -29,6 +31,9 @@
     speed: 1,
     errors: errors,
     planes: [], // the water surface and sea floor, where drawn
+    grids: [], // the heights [m] of the grids drawn
+    vehicleScale: 1, // the vehicle is drawn this many times life size (to stay visible)
+    viewport: [0, 0], // the canvas's size [CSS px] when last drawn
     setTime: function () {},
     play: function () {},
     pause: function () {},
@@ -50,7 +55,15 @@
   const vec = (a, digits) => '(' + a.map((x) => fmt(x, digits)).join(', ') + ')';
 
   const panel = el('div', { id: 'panel', class: 'box' }, container);
-  el('h1', {}, panel, V.name + (playback ? ' \u2014 ' + T.source : ' \u2014 design view'));
+  const stopped = playback && T.interrupted !== null && T.interrupted !== undefined;
+  const stoppedText = stopped ? 'interrupted at ' + Number(T.interrupted.toPrecision(6)) + ' s' : '';
+  el(
+    'h1',
+    {},
+    panel,
+    V.name +
+      (playback ? ' \u2014 ' + T.source + (stopped ? ' (' + stoppedText + ')' : '') : ' \u2014 design view')
+  );
   if (V.description) el('p', { class: 'description' }, panel, V.description);
   const errorBox = el('div', { id: 'errors', class: 'box', hidden: '' }, container);
 
@@ -74,6 +87,9 @@
       pose: api.pose,
       rpy: api.rpy,
       planes: api.planes,
+      grids: api.grids,
+      vehicleScale: api.vehicleScale,
+      viewport: api.viewport,
       errors: errors,
     });
   }
@@ -99,9 +115,8 @@
   const hi = new THREE.Vector3().fromArray(V.bounds.max);
   const centre = lo.clone().add(hi).multiplyScalar(0.5);
   const size = Math.max(hi.clone().sub(lo).length(), 0.05); // vehicle diagonal [m]
-  const radius = Math.max(lo.length(), hi.length()); // reach from the root origin [m]
 
-  const camera = new THREE.PerspectiveCamera(40, window.innerWidth / window.innerHeight, 1, 2);
+  const camera = new THREE.PerspectiveCamera(C.fov, window.innerWidth / window.innerHeight, 1, 2);
   camera.up.set(0, 0, 1); // ENU: z up (before the controls read it)
   scene.add(camera);
   const headlight = new THREE.DirectionalLight(0xffffff, 1.6);
@@ -215,7 +230,8 @@
       } else {
         continue;
       }
-      const alpha = visual.color[3];
+      // parts that would hide a thruster from the usual views are drawn see-through
+      const alpha = visual.see_through ? Math.min(visual.color[3], C.see_through_opacity) : visual.color[3];
       const material = new THREE.MeshStandardMaterial({
         color: colour(visual.color),
         roughness: 0.65,
@@ -230,6 +246,14 @@
       mesh.position.fromArray(visual.position);
       mesh.quaternion.fromArray(visual.quaternion); // x, y, z, w
       vehicle.add(mesh);
+      if (visual.see_through) {
+        mesh.renderOrder = 1; // after the other translucent parts
+        const outline = new THREE.LineSegments(
+          new THREE.EdgesGeometry(geometry),
+          new THREE.LineBasicMaterial({ color: colour(visual.color), transparent: true, opacity: 0.6 })
+        );
+        mesh.add(outline); // the part's outline stays, so the frame still reads
+      }
       if (visual.label) {
         const edges = new THREE.LineSegments(
           new THREE.EdgesGeometry(geometry),
@@ -344,68 +368,102 @@
   }
   const pathCentre = path.min.clone().add(path.max).multiplyScalar(0.5);
   const pathSize = path.max.clone().sub(path.min).length();
-  const span = Math.max(path.max.x - path.min.x, path.max.y - path.min.y) + 6 * radius;
-  const extent = Math.max(span * 1.3, size * 3);
-  // the run's water (world heights [m], null: none); a design view has no world
-  const surface = playback && V.water ? V.water.surface : null;
-  const seabed = playback && V.water ? V.water.floor : null;
-  const plane = (z, color, opacity, name) => {
-    const mesh = new THREE.Mesh(
-      new THREE.PlaneGeometry(extent, extent),
-      new THREE.MeshBasicMaterial({
-        color,
-        transparent: true,
-        opacity,
-        side: THREE.DoubleSide,
-        depthWrite: false,
-      })
-    );
-    mesh.position.set(pathCentre.x, pathCentre.y, z);
-    mesh.name = name;
-    scene.add(mesh);
-    api.planes.push(name);
+  // the planes (urblc/view/scene.py world_data): in a playback a grid at the water surface
+  // and one at the sea floor, where the vehicle has them, and nowhere between; a design view
+  // (or a run without either) has one grid under the vehicle
+  const FILLS = {
+    'water surface': { color: 0x2f8fd0, opacity: 0.22, text: 'water surface (translucent blue)' },
+    'sea floor': { color: 0xb89a64, opacity: 0.55, text: 'sea floor (sand)' },
   };
-  // drawn where the run comes near them; the panel names them either way
-  if (surface !== null && surface - path.max.z < extent) {
-    plane(surface, 0x2f8fd0, 0.22, 'water surface');
+  // a square grid in the x-y plane, centred on its origin, each line cut at every crossing:
+  // short segments, so that a line reaching behind the camera does not drop out whole (as
+  // it does in some software renderers)
+  function gridLines(width, cells, color) {
+    const points = [];
+    const half = width / 2;
+    const step = width / cells;
+    for (let i = 0; i <= cells; i++) {
+      const u = -half + i * step;
+      for (let j = 0; j < cells; j++) {
+        const a = -half + j * step;
+        points.push(u, a, 0, u, a + step, 0, a, u, 0, a + step, u, 0);
+      }
+    }
+    const geometry = new THREE.BufferGeometry();
+    geometry.setAttribute('position', new THREE.Float32BufferAttribute(points, 3));
+    return new THREE.LineSegments(geometry, new THREE.LineBasicMaterial({ color: color }));
   }
-  if (seabed !== null && path.min.z - seabed < extent) plane(seabed, 0xb89a64, 0.55, 'sea floor');
-  // a grid below the vehicle (its lowest reach over the run) to see it move against
-  const step = niceStep(extent / 24);
-  const cells = Math.ceil(extent / step);
-  const grid = new THREE.GridHelper(cells * step, cells, 0x7d8a96, 0xb3bec8);
-  grid.rotateX(Math.PI / 2); // three's grid lies in x-z; ENU's floor is x-y
-  let floor = (playback ? path.min.z : 0) - radius - 0.02 * size;
-  if (seabed !== null && floor < seabed) floor = seabed + 1e-3; // lying on the sea floor
-  const heights = [];
-  if (surface !== null) heights.push('water surface (translucent blue) at z = ' + surface);
-  if (seabed !== null) heights.push('sea floor (sand) at z = ' + seabed);
-  grid.position.set(
-    Math.round(pathCentre.x / step) * step,
-    Math.round(pathCentre.y / step) * step,
-    floor
-  );
-  grid.name = 'grid';
-  scene.add(grid);
-  el(
-    'p',
-    { class: 'small' },
-    panel,
-    'grid: ' + Number(step.toPrecision(3)) + ' m squares at z = ' + floor.toFixed(2) + ' m' +
-      heights.map((text) => '; ' + text + ' m').join('')
-  );
+  let worldReach = pathSize; // [m] how far the planes reach from the path, for the far plane
+  const planeTexts = [];
+  for (const p of W.planes) {
+    const fill = FILLS[p.name] || null;
+    if (fill) {
+      const mesh = new THREE.Mesh(
+        new THREE.PlaneGeometry(p.size, p.size),
+        new THREE.MeshBasicMaterial({
+          color: fill.color,
+          transparent: true,
+          opacity: fill.opacity,
+          side: THREE.DoubleSide,
+          depthWrite: false,
+        })
+      );
+      mesh.position.set(p.centre[0], p.centre[1], p.z);
+      mesh.name = p.name;
+      mesh.renderOrder = -2;
+      scene.add(mesh);
+      api.planes.push(p.name);
+    }
+    const grid = gridLines(p.size, Math.round(p.size / p.step), 0x8d99a5);
+    grid.position.set(p.centre[0], p.centre[1], p.z);
+    // drawn after its fill, in the same plane (an offset would not survive the depth
+    // buffer's resolution metres away)
+    grid.material.transparent = true;
+    grid.renderOrder = -1;
+    grid.name = 'grid: ' + p.name;
+    scene.add(grid);
+    api.grids.push(p.z);
+    worldReach = Math.max(worldReach, Math.abs(p.z - pathCentre.z) + p.size);
+    planeTexts.push(
+      (fill ? fill.text : 'grid') + ' at z = ' + Number(p.z.toFixed(2)) + ' m (' +
+        Number(p.step.toPrecision(3)) + ' m squares)'
+    );
+  }
+  el('p', { class: 'small' }, panel, planeTexts.join('; '));
+  if (V.see_through && V.see_through.length) {
+    el('p', { class: 'small' }, panel, 'drawn see-through so that the thrusters show: ' + V.see_through.join(', '));
+  }
 
   // ---------------------------------------------------------------- camera placement
-  const viewDirection = new THREE.Vector3(1.3, -0.9, 0.8).normalize();
+  // (urblc/view/scene.py CAMERA and camera_position: the tests use the same numbers)
+  const viewDirection = new THREE.Vector3().fromArray(C.direction).normalize();
   const fov = (camera.fov * Math.PI) / 180;
+  function clip() {
+    // near and far planes for the camera's distance now (it changes as one zooms)
+    const distance = camera.position.distanceTo(controls.target);
+    camera.near = Math.max(distance / 200, 1e-4);
+    camera.far = distance * 50 + 2 * worldReach;
+    camera.updateProjectionMatrix();
+  }
   function frame(target, diagonal) {
-    const distance = (diagonal / 2 / Math.tan(fov / 2)) * 1.5;
+    const distance = (diagonal / 2 / Math.tan(fov / 2)) * C.margin;
     controls.target.copy(target);
     camera.position.copy(target).addScaledVector(viewDirection, distance);
-    camera.near = Math.max(distance / 200, 1e-4);
-    camera.far = distance * 50 + pathSize * 4;
-    camera.updateProjectionMatrix();
+    clip();
     controls.update();
+  }
+  // a playback draws the vehicle at least C.min_vehicle_pixels tall (its diagonal), scaled
+  // up about its root origin when the camera is far (the whole path), life size otherwise
+  let onScale = () => {};
+  function scaleVehicle() {
+    if (!playback) return;
+    const h = api.viewport[1] || window.innerHeight;
+    const distance = Math.max(camera.position.distanceTo(vehicle.position), 1e-9);
+    const pixels = (size / (2 * distance * Math.tan(fov / 2))) * h;
+    const scale = Math.max(1, C.min_vehicle_pixels / pixels);
+    vehicle.scale.setScalar(scale);
+    api.vehicleScale = scale;
+    onScale(scale);
   }
 
   // ---------------------------------------------------------------- playback
@@ -476,18 +534,28 @@
       ['time', 'time'],
       ['position', 'position x, y, z'],
       ['attitude', 'roll, pitch, yaw'],
+      ['scale', 'vehicle drawn'],
     ]) {
       const tr = el('tr', {}, readout);
       el('th', {}, tr, title);
       cells[key] = el('td', { id: 'readout-' + key }, tr);
     }
+    if (stopped) {
+      const tr = el('tr', {}, readout);
+      el('th', {}, tr, 'run');
+      el('td', { id: 'readout-interrupted' }, tr, stoppedText);
+    }
+    onScale = (scale) => {
+      cells.scale.textContent =
+        scale > 1.005 ? Number(scale.toPrecision(2)) + '\u00d7 life size, to stay visible' : 'life size';
+    };
     let thrustCells = null;
     if (T.thrust) {
       const tr = el('tr', {}, readout);
       el('th', {}, tr, 'thrust');
       const td = el('td', { id: 'readout-thrust', class: 'thrust' }, tr);
       thrustCells = T.thrusters.map((name) => el('span', {}, td));
-      el('p', { class: 'small' }, panel, 'thrust arrows: ' + (thrustScale * 10).toFixed(3) + ' m per 10 N, on the rotor axis, pointing along the force on the vehicle');
+      el('p', { class: 'small' }, panel, 'thrust arrows: ' + (thrustScale * 10).toFixed(3) + ' m per 10 N (at life size), on the rotor axis, pointing along the force on the vehicle');
     } else {
       el('p', { class: 'small' }, panel, 'this trajectory has no thrust columns: no thrust arrows');
       thrusterArrows.forEach((item) => setThrusterArrow(item, size * 0.15));
@@ -619,7 +687,7 @@
       }
     });
 
-    frame(new THREE.Vector3().fromArray(T.position, 0), size * 1.6);
+    frame(new THREE.Vector3().fromArray(T.position, 0), size * C.playback_frame);
     last.fromArray(T.position, 0);
     // #t=<seconds> opens paused at that time (used by the tests); #speed=<factor>; #view=path
     const params = new URLSearchParams(window.location.hash.slice(1));
@@ -635,7 +703,7 @@
     if (params.has('t')) api.setTime(Number(params.get('t')));
     else api.play();
   } else {
-    frame(centre, size * 1.15);
+    frame(centre, size * C.design_frame);
   }
 
   // ---------------------------------------------------------------- legend, notes
@@ -685,6 +753,9 @@
     if (playback && api.playing) api.advance(now);
     if (dirty) {
       dirty = false;
+      clip();
+      api.viewport = [renderer.domElement.clientWidth, renderer.domElement.clientHeight];
+      scaleVehicle();
       renderer.render(scene, camera);
       placeLabels();
       api.ready = true;
