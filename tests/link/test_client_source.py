@@ -108,8 +108,23 @@ BAD = [
     ),
     pytest.param(
         b'{"cmd": "thrusters", "u": [NaN, 0, 0, 0, 0, 0]}\n',
-        "'u' must hold finite numbers",
+        "frame has a bad number: NaN is not allowed (no NaN or infinity)",
         id="nan",
+    ),
+    pytest.param(
+        b'{"cmd": "thrusters", "u": [' + b"[" * 2000 + b"]" * 2000 + b"]}\n",
+        "frame nests arrays or objects deeper than 16",
+        id="deep-nesting",
+    ),
+    pytest.param(
+        b'{"cmd": "thrusters", "u": [' + b"9" * 400 + b", 0, 0, 0, 0, 0]}\n",
+        "frame has a bad number: number of 400 characters (at most 40)",
+        id="400-digit-int",
+    ),
+    pytest.param(
+        b'{"cmd": "thrusters", "u": [0, 0, 0, 0, 0, 0], "seq": 99999999999999999999}\n',
+        "'seq' must fit in 64 bits",
+        id="seq-beyond-64-bits",
     ),
     pytest.param(
         b'{"cmd": "thrusters", "u": [true, 0, 0, 0, 0, 0]}\n',

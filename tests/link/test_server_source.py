@@ -81,18 +81,21 @@ def test_connections_without_a_hello_do_not_disturb_the_controller(server, link_
     idle = [socket.create_connection(("127.0.0.1", source.port)) for _ in range(MAX_PENDING + 1)]
     pilot.send({"cmd": "thrusters", "u": A})
     assert wait_for(lambda: applied(source, A))
-    assert wait_for(lambda: any("still to send their hello" in m for m in messages(link_log)))
+    # the fifth takes the slot of the one waiting longest; the four left time out
+    assert wait_for(lambda: any("needs its handshake slot" in m for m in messages(link_log)))
     assert wait_for(
         lambda: (
             sum("no hello from the controller within 0.3 s" in m for m in messages(link_log))
             == MAX_PENDING
         )
     )
-    assert source.connected
-    pilot.send({"cmd": "thrusters", "u": B})
-    assert wait_for(lambda: applied(source, B))
+    assert wait_for(lambda: source.handshakes_dropped == MAX_PENDING + 1)
+    assert all(Peer(sock).closed_by_peer() for sock in idle)
     for sock in idle:
         sock.close()
+    assert source.connected and source.rejected == 0
+    pilot.send({"cmd": "thrusters", "u": B})
+    assert wait_for(lambda: applied(source, B))
     pilot.close()
 
 

@@ -20,6 +20,7 @@ from urblc.link.sources import (
     HOLD,
     ToCommand,
     log,
+    unresolved,
 )
 from urblc.link.stream import _CONNECTING, StreamSource, _Conn, _tune
 
@@ -88,7 +89,11 @@ class TcpClientSource(StreamSource):
         try:
             infos = socket.getaddrinfo(self.host, self.port, type=socket.SOCK_STREAM)
         except (socket.gaierror, UnicodeError) as err:
-            self._failed(f"cannot resolve host '{self.host}' ({err}); retrying", logging.WARNING)
+            self._failed(
+                f"cannot resolve host '{self.host}' ({err}); retrying",
+                logging.WARNING,
+                unresolved(err),
+            )
             return
         family, kind, proto, _, addr = infos[0]
         try:
@@ -108,16 +113,23 @@ class TcpClientSource(StreamSource):
             self._connected_now(conn)
 
     @staticmethod
-    def _why(err: int) -> tuple[str, int]:
+    def _why(err: int) -> tuple[str, int, str]:
         if err == errno.ECONNREFUSED:
-            return "connection refused (controller not there yet); retrying", logging.INFO
-        return f"connect failed ({os.strerror(err)}); retrying", logging.WARNING
+            return (
+                "connection refused (controller not there yet); retrying",
+                logging.INFO,
+                "connection refused",
+            )
+        why = f"connect failed ({os.strerror(err)})"
+        return f"{why}; retrying", logging.WARNING, why
 
     def _connect_failed(self, conn: _Conn, err: int) -> None:
         self._close(conn)
         self._failed(*self._why(err))
 
-    def _failed(self, reason: str, level: int) -> None:
+    def _failed(self, reason: str, level: int, short: str | None = None) -> None:
+        """An attempt failed: log ``reason`` once per streak; keep ``short`` for ``wait_linked``."""
+        self._why_not = short or reason.removesuffix("; retrying")
         if reason not in self._streak:
             self._streak.add(reason)
             log.log(level, "%s: %s", self.label, reason)
@@ -134,4 +146,4 @@ class TcpClientSource(StreamSource):
             self._backoff = BACKOFF_MIN
             self._next = time.monotonic() + BACKOFF_MIN
         else:
-            self._failed(f"{reason}; connection dropped, retrying", level)
+            self._failed(f"{reason}; connection dropped, retrying", level, reason)

@@ -32,7 +32,7 @@ import numpy as np
 
 from urblc.errors import ProtocolError, UrblcError
 from urblc.link.protocol import MODELICA_MAX, modelica_feedback, parse_modelica_reply
-from urblc.link.sources import HOLD, LiveSource, log
+from urblc.link.sources import HOLD, LiveSource, log, unresolved
 from urblc.rotations import quat_to_rpy
 
 CONNECT_TIMEOUT = 0.5  # [s] a connect to the node that takes longer fails the exchange
@@ -78,6 +78,37 @@ class ModelicaBridgeSource(LiveSource):
             self._feedback = data
         self._due.set()
 
+    def wait_linked(
+        self,
+        timeout: float,
+        position: Sequence[float] | None = None,
+        rpy: Sequence[float] | None = None,
+    ) -> None:
+        """Exchange with the node until one reply comes; ``UrblcError`` if none in ``timeout`` s.
+
+        The node answers only feedback, so this sends the run's initial state: t = 0, at
+        rest at ``position`` [m] / ``rpy`` [rad] (default: the origin, level), again after
+        each failed exchange (10 tries a second at most) until a reply is accepted.
+        """
+        if not (timeout >= 0 and math.isfinite(timeout)):
+            raise UrblcError(f"the wait must be 0 or a positive number of seconds: {timeout}")
+        pose = [*(position if position is not None else (0.0,) * 3)]
+        pose += [*(rpy if rpy is not None else (0.0,) * 3)]
+        probe = modelica_feedback([0.0, *map(float, pose), *(0.0,) * 6])
+        deadline = time.monotonic() + timeout
+        while not self._connected.is_set():
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise self._not_linked(timeout)
+            with self._lock:
+                if self._feedback is None:
+                    self._feedback = probe
+            self._due.set()
+            self._connected.wait(min(left, 0.1))
+        with self._lock:  # a probe queued after the one that got through: not needed now
+            if self._feedback is probe:
+                self._feedback = None
+
     def _wake(self) -> None:
         self._due.set()
 
@@ -97,10 +128,15 @@ class ModelicaBridgeSource(LiveSource):
         try:
             sock = socket.create_connection((self.host, self.port), timeout=self.connect_timeout)
         except ConnectionRefusedError:
-            self._failed("connection refused (controller not there yet)", logging.INFO)
+            self._failed(
+                "connection refused (controller not there yet)", logging.INFO, "connection refused"
+            )
             return
         except TimeoutError:
             self._failed(f"connect timed out after {self.connect_timeout:g} s", logging.WARNING)
+            return
+        except socket.gaierror as err:
+            self._failed(f"cannot resolve host '{self.host}' ({err})", short=unresolved(err))
             return
         except (OSError, UnicodeError) as err:
             self._failed(f"connect failed ({getattr(err, 'strerror', None) or err})")
@@ -131,6 +167,7 @@ class ModelicaBridgeSource(LiveSource):
             self.rejected += 1
             self._connected.clear()
             self._link_lost()
+            self._why_not = f"rejected reply: {err}"
             log.warning("%s: rejected reply: %s", self.label, err)
             return
         u = np.array(values[: self.n])
@@ -178,8 +215,9 @@ class ModelicaBridgeSource(LiveSource):
                 self._failed(f"reply longer than {MODELICA_MAX} bytes")
                 return None, False
 
-    def _failed(self, reason: str, level: int = logging.WARNING) -> None:
+    def _failed(self, reason: str, level: int = logging.WARNING, short: str | None = None) -> None:
         """An exchange failed: zero before any reply, else hold the last commands."""
+        self._why_not = short or reason
         self._connected.clear()
         self._link_lost()
         if reason not in self._streak:

@@ -5,7 +5,10 @@ as ``urblc.link.protocol``: the ROS bridge (``ros_bridge.py``, in this folder) r
 script under a python without urblc and imports this file as the plain module ``protocol``.
 
 Transport: TCP, loopback by default. Framing: one UTF-8 JSON object per line, ended by
-``\\n``, at most ``MAX_FRAME`` bytes including the newline. Each side first sends a hello:
+``\\n``, at most ``MAX_FRAME`` bytes including the newline, nested at most ``MAX_DEPTH``
+deep, numbers of at most ``MAX_NUMBER`` characters and finite. Whatever the bytes, the
+parser gives a frame or a ``ProtocolError`` (``decode_frame``); it never raises anything
+else. Each side first sends a hello:
 
     {"urblc": 1, "hello": "simulator", "vehicle": "bluerov2", "thrusters": ["t1", ...],
      "control_period": 0.02}
@@ -38,6 +41,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from dataclasses import dataclass
 from typing import Any
 
@@ -55,6 +59,9 @@ else:  # `protocol` beside the ROS bridge run as a script: no urblc, and no need
 
 VERSION = 1
 MAX_FRAME = 4096  # bytes, newline included
+MAX_DEPTH = 16  # nesting of arrays and objects in a frame (valid frames need 2)
+MAX_NUMBER = 40  # characters of one number (a double's shortest repr needs at most 24)
+SEQ_BOUND = 2**63  # 'seq' must lie in [-2**63, 2**63 - 1]
 COMMAND_KINDS = ("thrusters", "demand", "joy")
 MAX_JOY = 64  # axes or buttons in a joy frame
 
@@ -124,11 +131,15 @@ class FrameReader:
                 self._skipping = False
                 continue
             if len(line) + 1 > self.limit:
-                out.append(ProtocolError(f"frame longer than {self.limit} bytes", start))
+                out.append(
+                    ProtocolError(
+                        f"frame longer than {self.limit} bytes; skipped to its end", start
+                    )
+                )
                 continue
             if not line.strip():
                 continue
-            out.append(_decode(line, start))
+            out.append(decode_frame(line, start))
 
     @property
     def pending(self) -> int:
@@ -136,13 +147,81 @@ class FrameReader:
         return 0 if self._skipping else len(self._buffer)
 
 
-def _decode(line: bytes, offset: int) -> dict[str, Any] | ProtocolError:
+def _show(value: Any, width: int = 60) -> str:
+    """``repr(value)`` cut to ``width`` characters, for one-line messages."""
+    text = repr(value)
+    return text if len(text) <= width else text[: width - 3] + "..."
+
+
+def _number(text: str) -> str:
+    if len(text) > MAX_NUMBER:
+        raise ProtocolError(f"number of {len(text)} characters (at most {MAX_NUMBER})")
+    return text
+
+
+def _int(text: str) -> int:
+    return int(_number(text))
+
+
+def _float(text: str) -> float:
+    value = float(_number(text))
+    if not math.isfinite(value):
+        raise ProtocolError(f"number {text} is out of range")
+    return value
+
+
+def _constant(text: str) -> float:
+    raise ProtocolError(f"{text} is not allowed (no NaN or infinity)")
+
+
+# Strict JSON: numbers bounded in length, no NaN/Infinity (the decoder's hooks see the text).
+_DECODER = json.JSONDecoder(parse_int=_int, parse_float=_float, parse_constant=_constant)
+# Left to right: a whole string (escapes included), a quote opening a string that never
+# ends (the rest is inside it), or a bracket. Linear in the frame's length.
+_TOKEN = re.compile(r'"(?:[^"\\]|\\.)*"|["\[\]{}]', re.DOTALL)
+
+
+def _nesting(text: str) -> int:
+    """How deep arrays and objects nest in ``text`` (brackets inside strings not counted)."""
+    depth = deepest = 0
+    for match in _TOKEN.finditer(text):
+        token = match.group()
+        if token[0] == '"':
+            if len(token) == 1:  # an unterminated string: the decoder stops there too
+                break
+        elif token in "[{":
+            depth += 1
+            if depth > deepest:
+                deepest = depth
+                if deepest > MAX_DEPTH:  # no need to look further
+                    break
+        else:
+            depth -= 1
+    return deepest
+
+
+def decode_frame(line: bytes, offset: int = 0) -> dict[str, Any] | ProtocolError:
+    """One frame (without its newline) as a dict, or the ``ProtocolError`` saying why not.
+
+    Total: whatever the bytes, the answer is one or the other. The nesting depth is
+    bounded before the JSON decoder sees the frame (``MAX_DEPTH``), numbers are bounded in
+    length (``MAX_NUMBER``) and must be finite, and any failure of the decoder itself
+    (recursion, memory) rejects the frame rather than raising.
+    """
     try:
-        frame = json.loads(line.decode("utf-8"))
+        text = line.decode("utf-8")
     except UnicodeDecodeError:
         return ProtocolError("frame is not UTF-8", offset)
+    if _nesting(text) > MAX_DEPTH:
+        return ProtocolError(f"frame nests arrays or objects deeper than {MAX_DEPTH}", offset)
+    try:
+        frame = _DECODER.decode(text)
     except json.JSONDecodeError as err:
         return ProtocolError(f"frame is not JSON ({err.msg} at column {err.colno})", offset)
+    except ProtocolError as err:  # from the number hooks
+        return ProtocolError(f"frame has a bad number: {err}", offset)
+    except (RecursionError, ValueError, OverflowError, MemoryError) as err:
+        return ProtocolError(f"frame cannot be decoded ({type(err).__name__})", offset)
     if not isinstance(frame, dict):
         return ProtocolError("frame is not a JSON object", offset)
     return frame
@@ -158,31 +237,41 @@ class Command:
     seq: int | None = None
 
 
-def _numbers(value: Any, key: str, count: int | None, bound: float | None) -> tuple[float, ...]:
+def _numbers(value: Any, key: str, count: int | None, bound: float) -> tuple[float, ...]:
     if not isinstance(value, list):
         raise ProtocolError(f"'{key}' must be a list of numbers")
     if count is not None and len(value) != count:
         raise ProtocolError(f"'{key}' must have {count} values, got {len(value)}")
     out = []
     for item in value:
-        if isinstance(item, bool) or not isinstance(item, int | float) or not math.isfinite(item):
-            raise ProtocolError(f"'{key}' must hold finite numbers, got {item!r}")
-        if bound is not None and abs(item) > bound:
+        if isinstance(item, bool) or not isinstance(item, int | float):
+            raise ProtocolError(f"'{key}' must hold finite numbers, got {_show(item)}")
+        try:
+            number = float(item)
+        except OverflowError:  # an int beyond any double
+            number = math.inf
+        if not math.isfinite(number):
+            raise ProtocolError(f"'{key}' must hold finite numbers, got {_show(item)}")
+        if abs(number) > bound:
             raise ProtocolError(
-                f"'{key}' values must be within [-{bound:g}, {bound:g}], got {item}"
+                f"'{key}' values must be within [-{bound:g}, {bound:g}], got {_show(item)}"
             )
-        out.append(float(item))
+        out.append(number)
     return tuple(out)
 
 
 def parse_command(frame: dict[str, Any], thrusters: int) -> Command:
     """Validate a controller's command frame for a vehicle with ``thrusters`` thrusters."""
     kind = frame.get("cmd")
-    if kind not in COMMAND_KINDS:
-        raise ProtocolError(f"unknown command {kind!r}; commands are: {', '.join(COMMAND_KINDS)}")
+    if not isinstance(kind, str) or kind not in COMMAND_KINDS:
+        raise ProtocolError(
+            f"unknown command {_show(kind)}; commands are: {', '.join(COMMAND_KINDS)}"
+        )
     seq = frame.get("seq")
     if seq is not None and (isinstance(seq, bool) or not isinstance(seq, int)):
-        raise ProtocolError(f"'seq' must be an integer, got {seq!r}")
+        raise ProtocolError(f"'seq' must be an integer, got {_show(seq)}")
+    if seq is not None and not -SEQ_BOUND <= seq < SEQ_BOUND:
+        raise ProtocolError("'seq' must fit in 64 bits (-2**63 to 2**63 - 1)")
     if kind == "thrusters":
         return Command(kind, _numbers(frame.get("u"), "u", thrusters, 1.0), seq=seq)
     if kind == "demand":

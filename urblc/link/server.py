@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import socket
 import time
 from collections.abc import Sequence
@@ -18,8 +19,11 @@ class TcpServerSource(StreamSource):
     current controller, whose connection is closed (logged): a restarted controller must
     not be locked out by its own stale, half-open predecessor, and on loopback whoever
     connects is the user's. Connections that have not sent a valid hello yet never affect
-    the current controller; at most ``MAX_PENDING`` may be mid-handshake (more are closed
-    at once), and each has ``hello_timeout`` seconds to send its hello.
+    the current controller. Each has ``hello_timeout`` seconds from its accept to complete
+    its hello (bytes trickling in do not extend it), and at most ``MAX_PENDING`` may be
+    mid-handshake: a newcomer beyond that takes the slot of the one waiting longest, so
+    slow or idle clients cannot lock a real controller (which sends its hello at once)
+    out. Every connection dropped before its hello counts in ``handshakes_dropped``.
     """
 
     def __init__(
@@ -64,6 +68,9 @@ class TcpServerSource(StreamSource):
         log.info("%s: listening for a controller", self.label)
         self._start()
 
+    def _not_linked(self, timeout: float) -> UrblcError:
+        return UrblcError(f"no controller linked to {self.label} within {timeout:g} s")
+
     @property
     def address(self) -> tuple[str, int]:
         """(host, port) actually bound."""
@@ -81,15 +88,15 @@ class TcpServerSource(StreamSource):
             log.warning("%s: accept failed: %s", self.label, err)
             return
         peer = f"{addr[0]}:{addr[1]}"
-        if len(self._pending) >= MAX_PENDING:
-            conn.close()
-            log.warning(
-                "%s: connection from %s closed: %d others are still to send their hello",
-                self.label,
-                peer,
-                MAX_PENDING,
+        if len(self._pending) >= MAX_PENDING:  # the longest-waiting handshake makes room
+            oldest = min(self._pending, key=lambda c: c.deadline)
+            waited = time.monotonic() - (oldest.deadline - self.hello_timeout)
+            self._drop(
+                oldest,
+                f"no hello after {waited:.1f} s, and {peer} needs its handshake slot "
+                f"(at most {MAX_PENDING} at once)",
+                logging.WARNING,
             )
-            return
         _tune(conn)
         self._adopt(conn, peer, _HELLO, time.monotonic() + self.hello_timeout)
         log.info("%s: connection from %s; awaiting its hello", self.label, peer)

@@ -22,8 +22,9 @@ from __future__ import annotations
 
 import logging
 import math
+import socket
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any, TypeVar
 
 import numpy as np
@@ -46,7 +47,13 @@ BACKOFF_MAX = 1.0  # [s] ... up to this
 OUTBOX_LIMIT = 16 * 1024  # [bytes] state frames queued beyond the kernel's buffer
 SEND_BUFFER = 64 * 1024  # [bytes] kernel send buffer asked for (bounds stale state frames)
 MAX_PENDING = 4  # server: connections allowed to be mid-handshake at once
+MAX_NAME = 64  # characters of a controller's name kept (for the log)
 _SELECT_MAX = 0.5  # [s] longest select() wait (deadlines are checked at least this often)
+_NO_NAME = {  # getaddrinfo: the name does not exist (rather than: DNS down)
+    code
+    for code in (getattr(socket, "EAI_NONAME", None), getattr(socket, "EAI_NODATA", None))
+    if code is not None
+}
 
 
 class LiveSource:
@@ -76,6 +83,7 @@ class LiveSource:
         self._connected = threading.Event()
         self._thread: threading.Thread | None = None
         self._closed = False
+        self._why_not = "no answer yet"  # the last reason no controller is linked
         # counters, for summaries and tests (written by the link thread)
         self.received = 0  # commands accepted
         self.rejected = 0  # frames / replies rejected
@@ -107,6 +115,28 @@ class LiveSource:
         """Block up to ``timeout`` seconds for a controller (for a CLI or a test, not a run)."""
         return self._connected.wait(timeout)
 
+    def wait_linked(
+        self,
+        timeout: float,
+        position: Sequence[float] | None = None,
+        rpy: Sequence[float] | None = None,
+    ) -> None:
+        """Block up to ``timeout`` seconds for a controller; ``UrblcError`` saying why if none.
+
+        ``position`` [m] and ``rpy`` [rad] are the pose the run starts from, at rest: a
+        ``modelica://`` source sends them as its first feedback (the node only answers
+        feedback); the urblc-protocol sources ignore them.
+        """
+        if not (timeout >= 0 and math.isfinite(timeout)):
+            raise UrblcError(f"the wait must be 0 or a positive number of seconds: {timeout}")
+        if not self._connected.wait(timeout):
+            raise self._not_linked(timeout)
+
+    def _not_linked(self, timeout: float) -> UrblcError:
+        return UrblcError(
+            f"cannot reach the controller at {self.label} within {timeout:g} s ({self._why_not})"
+        )
+
     def close(self) -> None:
         """Stop the link thread and close every socket (idempotent)."""
         if self._closed:
@@ -133,6 +163,7 @@ class LiveSource:
             self._run()
         except Exception:  # a bug: say so, and fly on with zero thrust rather than crash
             log.exception("%s: the link thread failed; thrust set to zero", self.label)
+            self._why_not = "the link thread failed"
             with self._lock:
                 self._u, self._seq, self._have, self._lost_at = self._zero, None, False, None
         finally:
@@ -190,4 +221,15 @@ def check_hello(frame: dict[str, Any]) -> str:
             f"version {VERSION}"
         )
     name = frame.get("name", "")
-    return name if isinstance(name, str) and name else "unnamed"
+    if not isinstance(name, str) or not name:
+        return "unnamed"
+    if not name.isprintable():  # no control characters or lone surrogates into the log
+        name = ascii(name)[1:-1]
+    return name if len(name) <= MAX_NAME else name[: MAX_NAME - 3] + "..."
+
+
+def unresolved(err: Exception) -> str:
+    """What ``wait_linked`` says of a host name that did not resolve."""
+    if isinstance(err, socket.gaierror) and err.errno in _NO_NAME:
+        return "name not resolved"
+    return f"name not resolved: {getattr(err, 'strerror', None) or err}"

@@ -93,6 +93,7 @@ class StreamSource(LiveSource):
         self._encode_logged = False
         self._active: _Conn | None = None
         self._pending: list[_Conn] = []
+        self.handshakes_dropped = 0  # connections dropped before their hello was accepted
 
     # --- the run loop's side ------------------------------------------------------------
     def observe(self, t: float, q: np.ndarray, y: np.ndarray, thrust: np.ndarray) -> None:
@@ -291,6 +292,20 @@ class StreamSource(LiveSource):
             log.warning("%s: rejected frame: %s", self.label, err)
 
     def _frame(self, conn: _Conn, frame: dict[str, Any], offset: int) -> None:
+        try:
+            self._use(conn, frame, offset)
+        except Exception as err:  # a bug in checking one frame must not take the link down
+            self.rejected += 1
+            log.exception(
+                "%s: rejected frame: byte %d: not checked (a bug: %s)",
+                self.label,
+                offset,
+                type(err).__name__,
+            )
+            if conn.open and conn.state != _READY:
+                self._drop(conn, f"bad hello: byte {offset}: not checked", logging.WARNING)
+
+    def _use(self, conn: _Conn, frame: dict[str, Any], offset: int) -> None:
         if conn.state != _READY:
             try:
                 conn.name = check_hello(frame)
@@ -344,6 +359,8 @@ class StreamSource(LiveSource):
     def _drop(self, conn: _Conn, reason: str, level: int) -> None:
         """End a connection: log why; a linked controller's command is then held, then zero."""
         was_ready = conn is self._active
+        if conn.state == _HELLO and conn.open:
+            self.handshakes_dropped += 1
         if was_ready:
             self._active = None
             self._connected.clear()
