@@ -30,6 +30,7 @@ from urblc import __version__
 from urblc.cli import main
 from urblc.compile.vehicle import CompiledVehicle
 from urblc.errors import SimulationError
+from urblc.record.meta import header_lines
 
 REPO = Path(__file__).resolve().parents[1]
 VEHICLE = REPO / "vehicles" / "bluerov2" / "vehicle.yaml"
@@ -74,6 +75,11 @@ def assert_one_line_error(result: Result, *fragments: str) -> str:
     for fragment in fragments:
         assert fragment in line, f"{fragment!r} not in {line!r}"
     return line
+
+
+def csv_lines(path: Path) -> list[str]:
+    """A run's CSV without its '#' metadata lines: the header row, then the rows."""
+    return [line for line in path.read_text().splitlines() if not line.startswith("#")]
 
 
 def files_in(folder: Path) -> list[str]:
@@ -249,7 +255,7 @@ def test_build_lumped_then_fly_it(out: Path) -> None:
                 "run", "--vehicle", artifact, "--profile", "yaw", "--duration", "5", "-o", target
             )
         )
-        csv[name] = np.genfromtxt(target, delimiter=",", skip_header=1)
+        csv[name] = np.loadtxt(csv_lines(target)[1:], delimiter=",")
     np.testing.assert_allclose(csv["lumped"], csv["full"], atol=1e-8)
 
 
@@ -294,7 +300,9 @@ def test_profiles_lists_bundled(artifact: Path) -> None:
 
 def test_run_writes_csv(yaml_csv: Path, bluerov2: CompiledVehicle) -> None:
     text = yaml_csv.read_text()
-    header, *rows = text.splitlines()
+    meta = text.splitlines()[:4]
+    assert meta == header_lines(bluerov2)  # which vehicle flew it, first
+    header, *rows = csv_lines(yaml_csv)
     assert header.startswith(HEADER_START)
     assert len(rows) == rows_for(2.0, bluerov2)
     times = [float(row.split(",")[0]) for row in rows]
@@ -343,7 +351,7 @@ def test_run_profile_file(
     target = out / "spin.csv"
     result = ok(invoke("run", "--vehicle", artifact, "--profile", profile, "-o", target))
     assert "bluerov2 / spin: 0.50 s" in result.stdout
-    rows = target.read_text().splitlines()
+    rows = csv_lines(target)
     assert len(rows) == 1 + rows_for(0.5, bluerov2)
     header = rows[0].split(",")
     t5 = header.index("t5_command [1]")
@@ -666,10 +674,17 @@ def test_simulation_error_leaves_no_csv(
 ) -> None:
     import urblc.runtime.simulate as simulate
 
-    def diverge(*args, **kwargs):
-        raise SimulationError("state diverged at t = 0.42 s")
+    fly = simulate.fly
 
-    monkeypatch.setattr(simulate, "simulate", diverge)
+    def diverge(*args, sink, **kwargs):  # after the first rows went to the streamed CSV
+        def rows(t, q, y, u):
+            if t > 0.4:
+                raise SimulationError("state diverged at t = 0.42 s")
+            sink(t, q, y, u)
+
+        return fly(*args, sink=rows, **kwargs)
+
+    monkeypatch.setattr(simulate, "fly", diverge)
     result = invoke("run", "--vehicle", artifact, "--profile", "forward", "-o", out / "x.csv")
     assert_one_line_error(result, "state diverged at t = 0.42 s")
     assert files_in(out) == []

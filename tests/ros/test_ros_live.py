@@ -277,7 +277,7 @@ def ros(tmp_path_factory):
 
 def read_csv(path: Path) -> dict[str, np.ndarray]:
     with open(path, newline="") as f:
-        rows = list(csv.reader(f))
+        rows = [row for row in csv.reader(f) if row and not row[0].startswith("#")]
     table = np.array(rows[1:], dtype=float)
     return {name.split(" ")[0]: table[:, i] for i, name in enumerate(rows[0])}
 

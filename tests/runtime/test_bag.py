@@ -11,6 +11,8 @@ from typing import Any
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from rosbags.highlevel import AnyReader
 from rosbags.rosbag1 import Writer as Writer1
 from rosbags.rosbag2 import StoragePlugin
@@ -18,8 +20,8 @@ from rosbags.rosbag2 import Writer as Writer2
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from urblc.compile.vehicle import CompiledVehicle
-from urblc.errors import BagError
-from urblc.runtime.bag import ARRAY, JOY, OVERRIDE_RC_IN, RC, BagSource, bag_topics
+from urblc.errors import BagError, UrblcError
+from urblc.runtime.bag import ARRAY, JOY, OVERRIDE_RC_IN, RC, BagSource, bag_topics, replay
 from urblc.runtime.commands import ConstantSource
 from urblc.runtime.dynamics import System
 from urblc.runtime.simulate import simulate
@@ -620,3 +622,212 @@ def test_corrupted_message(bluerov2: CompiledVehicle, tmp_path: Path) -> None:
     )
     with pytest.raises(BagError, match=pattern):
         BagSource(bluerov2, path)
+
+
+# --- Joy messages that cannot be read ------------------------------------------------------
+
+NAN = float("nan")
+SURGE_LOG = [
+    *every(0.02, 0.0, 2.0, stick()),
+    *every(0.02, 2.0, 6.0, stick(a4=0.8)),
+    *every(0.02, 6.0, 10.02, stick()),
+]  # 501 messages at 50 Hz
+
+
+def _with(log: list, changes: dict[int, tuple]) -> list:
+    return [(t, changes.get(i, value)) for i, (t, value) in enumerate(log)]
+
+
+@pytest.mark.parametrize(
+    ("changes", "why"),
+    [
+        pytest.param(
+            {100: stick(a4=NAN), 150: stick(a1=NAN), 400: stick(a2=NAN)}, "NaN axes", id="nan"
+        ),
+        pytest.param(
+            {0: stick(a0=float("inf")), 250: stick(a5=-float("inf"))}, "infinite axes", id="inf"
+        ),
+        pytest.param(
+            {120: joy([0.0, 0.0, 1.0, 0.0]), 300: joy([])}, "fewer than 6 axes", id="few-axes"
+        ),
+        pytest.param(
+            {10: stick(a3=NAN), 20: stick(a4=NAN), 30: joy([0.0] * 5)},
+            "2 NaN axes, 1 fewer than 6 axes",
+            id="mixed",
+        ),
+    ],
+)
+def test_unreadable_joy_messages_are_rejected_and_counted(
+    bluerov2: CompiledVehicle, tmp_path: Path, changes: dict, why: str
+) -> None:
+    """Each rejected message is as if it were not there: the command before it holds."""
+    path = write_bag(tmp_path / "bad.bag", "ros1", {"/joy": (JOY, _with(SURGE_LOG, changes))})
+    source = BagSource(bluerov2, path)
+    n = len(changes)
+    assert source.summary == (
+        f"bag: {n} of 501 /joy messages rejected ({why}), the previous command held"
+    )
+    assert source.messages == 501 and source.rejected.sum() == n
+    kept = [m for i, m in enumerate(SURGE_LOG) if i not in changes]
+    clean = BagSource(bluerov2, write_bag(tmp_path / "clean.bag", "ros1", {"/joy": (JOY, kept)}))
+    if 0 not in changes:  # the same run as a log without those messages
+        assert np.array_equal(source.commands, clean.commands)
+    else:  # the first one rejected: thrusters off until the next (time from the first)
+        assert not np.any(source.commands[0]) and source.duration == pytest.approx(10.0)
+        assert np.array_equal(np.unique(source.commands, axis=0), np.unique(clean.commands, axis=0))
+
+
+def test_nan_in_an_axis_the_mapping_does_not_read_is_fine(
+    bluerov2: CompiledVehicle, tmp_path: Path
+) -> None:
+    axes = list(REST)
+    axes[6] = axes[7] = NAN  # the d-pad: not mapped
+    log = _with(SURGE_LOG, {50: joy(axes)})
+    source = BagSource(bluerov2, write_bag(tmp_path / "dpad.bag", "ros1", {"/joy": (JOY, log)}))
+    assert source.summary is None and not source.rejected.any()
+
+
+def test_a_log_of_only_unreadable_messages(bluerov2: CompiledVehicle, tmp_path: Path) -> None:
+    log = [(0.0, stick(a0=NAN)), (0.5, joy([0.0])), (1.0, stick(a1=NAN))]
+    path = write_bag(tmp_path / "junk.bag", "ros1", {"/joy": (JOY, log)})
+    with bag_error(
+        f"{path}: topic /joy: all 3 messages rejected (2 NaN axes, 1 fewer than 6 axes); "
+        "nothing to replay"
+    ):
+        BagSource(bluerov2, path)
+
+
+def test_replay_says_how_many_were_rejected_at_the_end(tmp_path: Path) -> None:
+    from click.testing import CliRunner
+
+    from urblc.cli import main
+
+    log = _with(SURGE_LOG, {100: stick(a4=NAN), 150: stick(a1=NAN), 400: stick(a2=NAN)})
+    path = write_bag(tmp_path / "joy.bag", "ros1", {"/joy": (JOY, log)})
+    result = CliRunner().invoke(main, ["replay", str(path), "-o", str(tmp_path / "r.csv")])
+    assert result.exit_code == 0, result.output
+    assert result.stderr == (
+        "urblc: bag: 3 of 501 /joy messages rejected (NaN axes), the previous command held\n"
+    )
+    assert result.stdout.splitlines()[-1] == f"wrote {tmp_path / 'r.csv'} (101 rows)"
+
+
+# --- long gaps -----------------------------------------------------------------------------
+
+
+def test_a_million_seconds_between_two_messages(bluerov2: CompiledVehicle, tmp_path: Path) -> None:
+    """Two messages 10⁶ s apart: 5·10⁷ control periods, sampled by their change points."""
+    import time
+    import tracemalloc
+
+    from urblc.runtime.simulate import fly
+
+    log = [(0.0, stick(a4=0.8)), (1e6, stick())]
+    path = write_bag(tmp_path / "gap.bag", "ros1", {"/joy": (JOY, log)})
+    tracemalloc.start()
+    started = time.perf_counter()
+    source = BagSource(bluerov2, path)
+    assert time.perf_counter() - started < 5
+    assert tracemalloc.get_traced_memory()[1] < 5_000_000  # not 5·10⁷ samples
+    tracemalloc.stop()
+    assert source.count == 50_000_001 and source.duration == 1e6
+    assert source.held_until(0, 0.02) == 50_000_000  # the integrator strides to the second
+    assert np.any(source.command(999_999.98)) and not np.any(source.command(1e6))
+    rows: list[float] = []
+    flight = fly(bluerov2, source, source.duration, sink=lambda t, *_: rows.append(t),
+                 stop=lambda: len(rows) >= 30)  # fmt: skip
+    assert flight.stopped_at is not None and rows[:3] == [0.0, 0.1, 0.2]
+    with pytest.raises(UrblcError, match=r"^50,000,001 control periods are too many to list"):
+        source.commands  # noqa: B018
+
+
+def test_a_gap_too_long_for_the_run_budget(bluerov2: CompiledVehicle, tmp_path: Path) -> None:
+    log = [(0.0, stick()), (3e6, stick())]
+    path = write_bag(tmp_path / "long.bag", "ros1", {"/joy": (JOY, log)})
+    with bag_error(
+        f"{path}: 3e+06 s at a control period of 0.02 s is 1.5e+08 control periods; a run has "
+        "at most 100,000,000 (2e+06 s at this period): shorten it or lengthen the control "
+        "period"
+    ):
+        BagSource(bluerov2, path)
+    assert BagSource(bluerov2, path, control_period=0.1).count == 30_000_001
+
+
+# --- messages to commands, for any message stream --------------------------------------------
+
+finite_or_not = st.floats(allow_nan=True, allow_infinity=True, width=32)
+STREAMS = {
+    JOY: st.tuples(
+        st.lists(finite_or_not, max_size=10), st.lists(st.integers(0, 1).map(float), max_size=12)
+    ),
+    RC: st.lists(st.integers(0, 65535).map(float), max_size=18),
+    ARRAY: st.lists(st.floats(allow_nan=True, allow_infinity=True), min_size=5, max_size=7),
+}
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data())
+def test_any_message_stream_gives_commands_or_one_bag_error(
+    bluerov2: CompiledVehicle, data: st.DataObject
+) -> None:
+    msgtype = data.draw(st.sampled_from(sorted(STREAMS)))
+    m = data.draw(st.integers(0, 12))
+    stamps = data.draw(
+        st.lists(
+            st.one_of(st.integers(0, 2**64 - 1), st.integers(BASE, BASE + 10**16)),
+            min_size=m,
+            max_size=m,
+        )
+    )
+    payloads = [np.array(p, dtype=float) if msgtype != JOY else tuple(np.array(a) for a in p)
+                for p in data.draw(st.lists(STREAMS[msgtype], min_size=m, max_size=m))]  # fmt: skip
+    seconds = st.one_of(st.floats(0, 1e7), st.just(0.0), st.floats(allow_nan=True))
+    options = {
+        "period": data.draw(st.one_of(st.floats(1e-9, 10.0), st.just(0.02), st.floats())),
+        "start": data.draw(seconds),
+        "end": data.draw(st.none() | seconds),
+        "extend": data.draw(seconds),
+    }
+    try:
+        r = replay(bluerov2, msgtype, stamps, payloads, where="x.bag", topic="/t", **options)
+    except BagError as err:
+        text = str(err)
+        assert text.startswith("x.bag: ") and "\n" not in text, text
+        return
+    assert r.count >= 2 and r.starts[0] == 0 and np.all(np.diff(r.starts) > 0)
+    assert r.starts[-1] < r.count and np.all(np.isfinite(r.values))
+    assert np.all(np.abs(r.values) <= 1.0) and r.values.shape[1] == 6
+    assert len(r.times) == m and (r.summary is None) == (not r.rejected.any())
+    if r.summary is not None:
+        assert "\n" not in r.summary and r.summary.endswith(", the previous command held")
+
+
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    gaps=st.lists(st.integers(0, 3 * 10**8), min_size=1, max_size=30),
+    period=st.sampled_from([0.02, 0.01, 0.1, 0.05, 0.013, 1 / 3]),
+    trim=st.tuples(st.floats(0, 1), st.floats(0, 1), st.floats(0, 2)),
+)
+def test_change_points_sample_as_every_period_did(
+    bluerov2: CompiledVehicle, gaps: list[int], period: float, trim: tuple
+) -> None:
+    """The per-message change points give each period the command that sampling every
+    period (the way replay used to) gives it."""
+    stamps = BASE + np.cumsum([0, *gaps])  # [ns], ties included
+    span = (stamps[-1] - stamps[0]) / 1e9
+    start = trim[0] * span
+    end = None if trim[1] == 1 else start + trim[1] * (span - start)  # None: the last message
+    extend = trim[2] or 0.1  # (from start to end may be no time)
+    values = [np.full(6, (i % 7) / 7.0) for i in range(len(stamps))]
+    try:
+        r = replay(bluerov2, ARRAY, list(stamps), values, period=period, start=start, end=end,
+                   extend=extend)  # fmt: skip
+    except BagError as err:  # an end that rounds onto start
+        assert f"must be after start {start:g} s" in str(err), err
+        return
+    ns = stamps - stamps[0]
+    k = np.arange(r.count)
+    sample_ns = np.round(np.minimum(r.start + k * period, r.end) * 1e9).astype(np.int64)
+    every_period = np.array(values)[np.searchsorted(ns, sample_ns, side="right") - 1]
+    lengths = np.diff(np.append(r.starts, r.count))
+    assert np.array_equal(np.repeat(r.values, lengths, axis=0), every_period)

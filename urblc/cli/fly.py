@@ -75,24 +75,122 @@ def _check_duration(duration: float | None) -> None:
         raise UrblcError(f"duration must be a positive number of seconds, got {duration}")
 
 
+_BYTES_PER_VALUE = 12  # a CSV value and its separator, on average (a 100 000 s run: 11.5)
+_NOTE_BYTES = 10e9  # a CSV expected to be larger is announced before the run
+
+
+def _check_room(compiled, length, timing, target) -> None:
+    """Refuse up front a run whose CSV cannot fit on the disk; announce a very large one."""
+    import shutil
+
+    from urblc.record.csv import column_names
+    from urblc.runtime.simulate import plan
+
+    rows = plan(length, timing).rows  # refuses a run of too many control periods
+    size = rows * len(column_names(compiled)) * _BYTES_PER_VALUE
+    free = shutil.disk_usage(target.parent).free
+    if size > free:
+        raise UrblcError(
+            f"{target}: the CSV of {rows:,} rows would take about {size / 1e9:.3g} GB, and "
+            f"{target.parent} has {free / 1e9:.3g} GB free; shorten the run or lengthen "
+            "--output-period"
+        )
+    if size > _NOTE_BYTES:
+        click.echo(f"urblc: {target} will be about {size / 1e9:.3g} GB ({rows:,} rows)", err=True)
+
+
+class _Stop:
+    """Ctrl-C (SIGINT) and SIGTERM during a flight, while its CSV is streamed.
+
+    The first asks the run to stop (``stop()`` turns true; the run ends within an
+    integrator step and its CSV is completed); a second one aborts at once by raising
+    ``KeyboardInterrupt`` (the temp file is removed), unless the CSV is already complete
+    (``complete``). Outside the main thread (no signals there) it never stops.
+    """
+
+    def __init__(self) -> None:
+        self.signum: int | None = None  # the signal that stopped the run
+        self.aborted: int | None = None  # the one that aborted it
+        self.complete = False
+        self._previous: dict[int, object] = {}
+
+    def __call__(self) -> bool:
+        return self.signum is not None
+
+    def __enter__(self) -> _Stop:
+        import signal
+        import threading
+
+        if threading.current_thread() is threading.main_thread():
+            for signum in (signal.SIGINT, signal.SIGTERM):
+                self._previous[signum] = signal.signal(signum, self._handle)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        import signal
+
+        for signum, handler in self._previous.items():
+            signal.signal(signum, handler)  # type: ignore[arg-type]
+
+    def _handle(self, signum: int, frame: object) -> None:
+        if self.signum is None:
+            self.signum = signum
+        elif not self.complete:
+            self.aborted = signum
+            raise KeyboardInterrupt
+
+
 def _fly(compiled, source, length, timing, target, label, realtime=None, plot=False, view=False):
-    """Simulate, write the CSV (and plot/view), report one line."""
-    from urblc.record.csv import write_csv
-    from urblc.runtime.simulate import simulate
+    """Fly, streaming the CSV as the rows come (then plot/view); report one line.
+
+    Ctrl-C or SIGTERM stops the flight within an integrator step: the rows flown so far
+    are kept, in a complete CSV that ends with ``# interrupted: t s``, renamed into place;
+    one line says where it went and the exit status is 130 (SIGINT) or 143 (SIGTERM). A
+    second one aborts at once and leaves nothing.
+    """
+    import signal
+
+    from urblc.record.csv import stream_csv
+    from urblc.runtime.simulate import fly
 
     if not target.parent.exists():
         raise UrblcError(f"{target}: folder {target.parent} does not exist")
+    _check_room(compiled, length, timing, target)
+    stop = _Stop()
     start = time.perf_counter()
-    traj = simulate(compiled, source, length, timing, realtime=realtime)
+    try:
+        with stop, stream_csv(compiled, target) as writer:
+            flight = fly(
+                compiled, source, length, timing, realtime=realtime, sink=writer, stop=stop
+            )
+            writer.close(flight.stopped_at)
+            stop.complete = True  # from here on a signal cannot spoil the file
+    except KeyboardInterrupt:
+        if stop.aborted is None:
+            raise
+        click.echo(f"urblc: aborted; nothing written to {target}", err=True)
+        sys.exit(128 + stop.aborted)
     wall = time.perf_counter() - start
-    write_csv(compiled, traj, target)
-    end = traj.q[-1]
+    summary = getattr(source, "summary", None)  # a replayed bag's rejected messages
+    if flight.stopped_at is not None:
+        assert stop.signum is not None
+        if summary:
+            click.echo(f"urblc: {summary}", err=True)
+        click.echo(
+            f"urblc: stopped by {signal.Signals(stop.signum).name} at t = "
+            f"{flight.stopped_at:.2f} s; the {flight.rows} rows flown so far are in {target}",
+            err=True,
+        )
+        sys.exit(128 + stop.signum)
+    end = flight.q
     click.echo(
-        f"{compiled.name} / {label}: {traj.time[-1]:.2f} s simulated in {wall:.3f} s "
-        f"({traj.time[-1] / max(wall, 1e-9):.0f}x real time, {traj.steps} steps); "
+        f"{compiled.name} / {label}: {flight.time:.2f} s simulated in {wall:.3f} s "
+        f"({flight.time / max(wall, 1e-9):.0f}x real time, {flight.steps} steps); "
         f"final position ({end[0]:+.3f}, {end[1]:+.3f}, {end[2]:+.3f}) m"
     )
-    click.echo(f"wrote {target} ({len(traj.time)} rows)")
+    click.echo(f"wrote {target} ({flight.rows} rows)")
+    if summary:
+        click.echo(f"urblc: {summary}", err=True)
     if plot:
         from urblc.record.plot import plot_csv
 
@@ -135,6 +233,15 @@ def _fly(compiled, source, length, timing, target, label, realtime=None, plot=Fa
     show_default=True,
     help="With --control: seconds the last command is held after the link drops, then zero.",
 )
+@click.option(
+    "--wait",
+    type=float,
+    default=5.0,
+    show_default=True,
+    help="With --control: seconds the controller has to be reached at the start; if it "
+    "cannot be (name not resolved, refused, unreachable, no hello), stop with an error "
+    "and write nothing. 0 = start at once and keep trying in the background.",
+)
 @_timing_options
 def run(
     vehicle: Path | None,
@@ -143,6 +250,7 @@ def run(
     duration: float | None,
     realtime: float | None,
     hold: float,
+    wait: float,
     output: Path | None,
     step: float | None,
     output_period: float | None,
@@ -163,6 +271,8 @@ def run(
     _check_duration(duration)
     if (profile is None) == (control is None):
         raise UrblcError("give exactly one of --profile or --control")
+    if not (wait >= 0 and math.isfinite(wait)):
+        raise UrblcError(f"--wait must be 0 or a positive number of seconds, got {wait}")
     compiled, timing = _vehicle_and_timing(vehicle, step, output_period, tolerance)
     if profile is not None:
         prof = find_profile(compiled, profile)
@@ -173,11 +283,16 @@ def run(
         return
     assert control is not None
     target = output if output is not None else Path("live.csv")
-    _fly_from_control(compiled, control, hold, duration, realtime, timing, target, plot, view)
+    _fly_from_control(compiled, control, hold, duration, realtime, timing, target, plot, view, wait)
 
 
-def _fly_from_control(compiled, control, hold, duration, realtime, timing, target, plot, view):
-    """`urblc run --control`: fly from a live controller at URL ``control``, paced."""
+def _fly_from_control(
+    compiled, control, hold, duration, realtime, timing, target, plot, view, wait
+):
+    """`urblc run --control`: fly from a live controller at URL ``control``, paced.
+
+    The controller must be reached within ``wait`` seconds (0: do not wait), else UrblcError.
+    """
     from urblc.link.url import open_control_url
     from urblc.runtime.commands import command_mapper
 
@@ -191,6 +306,11 @@ def _fly_from_control(compiled, control, hold, duration, realtime, timing, targe
         hold=hold,
     )
     with live:
+        if wait > 0:
+            click.echo(f"waiting up to {wait:g} s for the controller at {control}", err=True)
+            live.wait_linked(
+                wait, position=compiled.run.initial_position, rpy=compiled.run.initial_rpy
+            )
         click.echo(f"flying {compiled.name} from {control} (Ctrl-C stops)", err=True)
         _fly(
             compiled,

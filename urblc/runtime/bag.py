@@ -18,23 +18,31 @@ t = 0 is the first message on the topic plus ``start``; each message holds until
 period k is that of the last message at or before bag time first + start + k·period. The
 run ends at ``end`` (default: the last message), then goes on for ``extend`` seconds
 holding the command in force at ``end`` (the zero-order hold continued: a recording that
-ends with the sticks centred then coasts with the thrusters off).
+ends with the sticks centred then coasts with the thrusters off). The samples are found per
+message (change points), so memory and time grow with the messages, not with the time
+between them.
+
+A Joy message the mapping cannot read (a mapped axis NaN or infinite, fewer axes or buttons
+than the mapping reads) is rejected: the command before it holds (the thrusters are off
+before the first readable one), and ``BagSource.summary`` counts the rejected in one line.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager, suppress
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from urblc.compile.vehicle import CompiledVehicle
-from urblc.errors import BagError
-from urblc.runtime.commands import SampledSource, commands_for_demands
-from urblc.runtime.joystick import JoystickMap
+from urblc.errors import BagError, SimulationError
+from urblc.runtime.commands import ChangePointSource, commands_for_demands
+from urblc.runtime.joystick import JOY_FAULTS, JoystickMap
+from urblc.runtime.simulate import control_periods
 
 JOY = "sensor_msgs/msg/Joy"
 RC = "mavros_msgs/msg/OverrideRCIn"
@@ -212,7 +220,7 @@ def _choose(path: Path, topics: list[tuple[str, str, int]], topic: str | None) -
     return topic
 
 
-def _check_seconds(path: Path, name: str, value: float, positive: bool = False) -> float:
+def _check_seconds(path: Path | str, name: str, value: Any, positive: bool = False) -> float:
     ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
     if not ok or value < 0 or (positive and value == 0):
         what = "a positive" if positive else "0 or a positive"
@@ -220,15 +228,236 @@ def _check_seconds(path: Path, name: str, value: float, positive: bool = False) 
     return float(value)
 
 
-class BagSource(SampledSource):
-    """A recorded topic as commands, precomputed on the control-period grid of a run.
+MAX_SPAN_NS = 2**62  # [ns] (146 years) the longest span of a topic's messages
+
+
+@dataclass(frozen=True)
+class Replay:
+    """A topic's messages as commands on the control-period grid of a run (see ``replay``).
+
+    ``starts``/``values``: the change points (``ChangePointSource``) of ``count`` periods.
+    """
+
+    times: np.ndarray  # [s] each message's bag time from the first message
+    message_commands: np.ndarray  # (messages, n) the command in force from each message on
+    demands: np.ndarray | None  # (messages, 6) the same as demands (Joy, RC)
+    rejected: np.ndarray  # (messages,) bool: messages that could not be read
+    summary: str | None  # one line on the rejected messages, if any
+    duration: float  # [s] the run's length
+    start: float
+    end: float
+    extend: float
+    count: int  # control periods sampled (the run's, plus its end)
+    starts: np.ndarray
+    values: np.ndarray
+
+
+def replay(
+    vehicle: CompiledVehicle,
+    msgtype: str,
+    stamps: Sequence[int],
+    payloads: Sequence[Any],
+    *,
+    period: float,
+    start: float = 0.0,
+    end: float | None = None,
+    extend: float = 0.0,
+    where: str = "<bag>",
+    topic: str = "<topic>",
+) -> Replay:
+    """Turn a topic's messages into the commands of a run; anything unusable is a BagError.
+
+    ``stamps``: bag times [ns]; ``payloads``: per message what ``BagSource`` reads (Joy:
+    (axes, buttons); RC: channels; Float64MultiArray: data). The command of control
+    period k is that of the last message at or before bag time first + start + k·period
+    (clamped to ``end``), found per message rather than per period: memory and time grow
+    with the messages, not with the gaps between them. A Joy message the mapping cannot
+    read (``JoystickMap.joy_faults``: NaN or infinite axes, too few axes or buttons) is
+    rejected: the command before it holds (zero before the first good one), and
+    ``summary`` counts them.
+    """
+    period = _check_seconds(where, "the control period", period, positive=True)
+    start = _check_seconds(where, "start", start)
+    extend = _check_seconds(where, "extend", extend)
+    if end is not None:
+        end = _check_seconds(where, "end", end)
+        if end <= start:
+            raise BagError(f"{where}: end {end:g} s must be after start {start:g} s")
+    if len(stamps) != len(payloads):
+        raise BagError(f"{where}: {len(stamps)} message times for {len(payloads)} messages")
+    if not len(stamps):
+        raise BagError(f"{where}: topic {topic} has no messages")
+    try:
+        raw = np.array([int(s) for s in stamps], dtype=np.uint64)
+    except (OverflowError, ValueError, TypeError):
+        raise BagError(f"{where}: topic {topic}: message times must be 0 to 2^64 - 1 ns") from None
+    order = np.argsort(raw, kind="stable")
+    raw = raw[order]
+    span_ns = int(raw[-1] - raw[0])
+    if span_ns > MAX_SPAN_NS:
+        raise BagError(
+            f"{where}: the messages on {topic} span {span_ns / 1e9:.3g} s; at most "
+            f"{MAX_SPAN_NS / 1e9:.3g} s (146 years) can be replayed"
+        )
+    rel = (raw - raw[0]).astype(np.int64)  # [ns] from the first message
+    times = rel / 1e9
+    payloads = [payloads[i] for i in order]
+    span = float(times[-1])
+    if end is None:
+        end = span
+    elif end > span + 1e-9:
+        raise BagError(
+            f"{where}: end {end:g} s is after the last message on {topic} "
+            f"(at {span:g} s); use extend to run past it"
+        )
+    if start > span + 1e-9:
+        raise BagError(
+            f"{where}: start {start:g} s is after the last message on {topic} (at {span:g} s)"
+        )
+    if end - start <= 1e-9 and extend == 0:
+        raise BagError(
+            f"{where}: nothing to replay: from start {start:g} s to the last message on "
+            f"{topic} (at {span:g} s) is no time; give extend [s] to hold its command"
+        )
+    duration = (end - start) + extend
+    try:
+        count = control_periods(duration, period) + 1
+    except SimulationError as err:
+        raise BagError(f"{where}: {err}") from None
+    commands, demands, rejected, summary = _message_commands(
+        vehicle, msgtype, payloads, times, where, topic
+    )
+    first = _first_periods(rel, period, start, end, count)
+    # the command of period k: the last message whose first period is k or earlier
+    live = first < count
+    last_of_each = np.flatnonzero(live & np.append(first[1:] != first[:-1], True))
+    return Replay(
+        times=times,
+        message_commands=commands,
+        demands=demands,
+        rejected=rejected,
+        summary=summary,
+        duration=duration,
+        start=start,
+        end=end,
+        extend=extend,
+        count=count,
+        starts=first[last_of_each],
+        values=commands[last_of_each],
+    )
+
+
+def _first_periods(
+    rel: np.ndarray, period: float, start: float, end: float, count: int
+) -> np.ndarray:
+    """Per message, the first control period whose sample reaches it (``count``: none).
+
+    ``rel``: the messages' sorted bag times [ns] from the first one.
+    Period k samples bag time round(min(start + k·period, end) · 1e9) ns from the first
+    message: non-decreasing in k, so a bisection per message finds it exactly.
+    """
+
+    def sample(k: np.ndarray) -> np.ndarray:
+        return np.round(np.minimum(start + k * period, end) * 1e9).astype(np.int64)
+
+    lo = np.zeros(len(rel), dtype=np.int64)
+    hi = np.full(len(rel), count - 1, dtype=np.int64)
+    reached = sample(hi) >= rel
+    while np.any(lo < hi):
+        mid = (lo + hi) // 2
+        ok = sample(mid) >= rel
+        hi = np.where(ok, mid, hi)
+        lo = np.where(ok, lo, mid + 1)
+    return np.where(reached, lo, count)
+
+
+def _message_commands(
+    vehicle: CompiledVehicle,
+    msgtype: str,
+    payloads: list[Any],
+    times: np.ndarray,
+    where: str,
+    topic: str,
+) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, str | None]:
+    """Per message: the command in force from it on, its demand, whether it was rejected.
+
+    And the summary line of the rejected ones (None if none).
+    """
+    n = len(vehicle.thruster_names)
+    m = len(payloads)
+    rejected = np.zeros(m, dtype=bool)
+    if msgtype == ARRAY:
+        for i, data in enumerate(payloads):
+            if len(data) != n:
+                raise BagError(
+                    f"{where}: topic {topic}: message {i + 1} (t = {times[i]:.3f} s) has "
+                    f"{len(data)} values, the vehicle has {n} thrusters "
+                    f"({', '.join(vehicle.thruster_names)})"
+                )
+            if not np.all(np.isfinite(data)):
+                raise BagError(
+                    f"{where}: topic {topic}: message {i + 1} (t = {times[i]:.3f} s) has "
+                    f"non-finite values: {np.asarray(data).tolist()}"
+                )
+        commands = np.clip(np.array(payloads, dtype=float).reshape(m, n), -1.0, 1.0)
+        return commands, None, rejected, None
+    if msgtype not in (JOY, RC):
+        raise BagError(
+            f"{where}: topic {topic} is of type {msgtype}, which cannot be replayed; "
+            f"supported types: {', '.join(SUPPORTED_TYPES)}"
+        )
+    mapping = JoystickMap.for_vehicle(vehicle)
+    summary = None
+    if msgtype == JOY:
+        axes = [p[0] for p in payloads]
+        buttons = [p[1] for p in payloads]
+        faults = mapping.joy_faults(axes, buttons)
+        rejected = faults > 0
+        if rejected.all():
+            raise BagError(
+                f"{where}: topic {topic}: all {m} messages rejected "
+                f"({_faults(faults, mapping)}); nothing to replay"
+            )
+        if rejected.any():
+            summary = (
+                f"bag: {int(rejected.sum())} of {m} {topic} messages rejected "
+                f"({_faults(faults, mapping)}), the previous command held"
+            )
+        good = np.flatnonzero(~rejected)
+        demand = np.zeros((m, 6))
+        demand[good] = mapping.demands_from_joy([axes[i] for i in good], [buttons[i] for i in good])
+    else:
+        demand = mapping.demands_from_rc(payloads)
+    commands = np.clip(commands_for_demands(vehicle, demand), -1.0, 1.0)
+    if rejected.any():  # hold the command in force before each rejected message
+        held = np.maximum.accumulate(np.where(rejected, -1, np.arange(m)))
+        commands = np.where((held >= 0)[:, None], commands[np.maximum(held, 0)], 0.0)
+        demand = np.where((held >= 0)[:, None], demand[np.maximum(held, 0)], 0.0)
+    return commands, demand, rejected, summary
+
+
+def _faults(faults: np.ndarray, mapping: JoystickMap) -> str:
+    """'3 NaN axes, 1 fewer than 6 axes' (just 'NaN axes' when there is one kind)."""
+    need_axes, need_buttons = mapping.joy_needs()
+    kinds = [(int(np.sum(faults == code)), code) for code in range(1, len(JOY_FAULTS))]
+    kinds = [(count, code) for count, code in kinds if count]
+    texts = [JOY_FAULTS[code].format(axes=need_axes, buttons=need_buttons) for _, code in kinds]
+    if len(kinds) == 1:
+        return texts[0]
+    return ", ".join(f"{count} {text}" for (count, _), text in zip(kinds, texts, strict=True))
+
+
+class BagSource(ChangePointSource):
+    """A recorded topic as commands on the control-period grid of a run.
 
     ``duration`` [s] is the run length to pass to ``simulate``; ``topic`` and ``msgtype``
     say what is replayed; ``times`` [s] are the messages' bag times from the first one,
-    ``message_commands`` their commands (before sampling), ``commands`` the per-period
-    samples (row k for t = k·period). ``start``/``end`` trim the topic [s of bag time from
-    its first message; ``end`` default: its last message]; ``extend`` [s] runs on after
-    ``end`` holding the command in force there.
+    ``message_commands`` their commands (before sampling); ``command(t)`` and
+    ``held_until(k)`` sample them per control period (``commands`` lists every period's,
+    for a short run). ``start``/``end`` trim the topic [s of bag time from its first
+    message; ``end`` default: its last message]; ``extend`` [s] runs on after ``end``
+    holding the command in force there. ``rejected`` marks the Joy messages that could
+    not be read; ``summary`` is the line that counts them (None if there are none).
     """
 
     def __init__(
@@ -261,42 +490,28 @@ class BagSource(SampledSource):
             self.topic = _choose(path, topics, topic)
             self.msgtype = next(t[1] for t in topics if t[0] == self.topic)
             stamps, payloads = self._read(reader, vehicle)
-        if not stamps:
-            raise BagError(f"{path}: topic {self.topic} has no messages")
-        order = np.argsort(np.array(stamps, dtype=np.int64), kind="stable")
-        ns = np.array(stamps, dtype=np.int64)[order]
-        payloads = [payloads[i] for i in order]
-        self.times = (ns - ns[0]) / 1e9
-        span = float(self.times[-1])
-        if end is None:
-            end = span
-        elif end > span + 1e-9:
-            raise BagError(
-                f"{path}: end {end:g} s is after the last message on {self.topic} "
-                f"(at {span:g} s); use extend to run past it"
-            )
-        if start > span + 1e-9:
-            raise BagError(
-                f"{path}: start {start:g} s is after the last message on {self.topic} "
-                f"(at {span:g} s)"
-            )
-        if end - start <= 1e-9 and extend == 0:
-            raise BagError(
-                f"{path}: nothing to replay: from start {start:g} s to the last message on "
-                f"{self.topic} (at {span:g} s) is no time; give extend [s] to hold its command"
-            )
+        r = replay(
+            vehicle,
+            self.msgtype,
+            stamps,
+            payloads,
+            period=period,
+            start=start,
+            end=end,
+            extend=extend,
+            where=str(path),
+            topic=self.topic,
+        )
         self.period = period
-        self.start, self.end, self.extend = start, end, extend
-        self.duration = (end - start) + extend
-        self.demands: np.ndarray | None = None  # per message (Joy, RC)
-        self.message_commands = self._commands(vehicle, payloads)
-        periods = max(1, math.ceil(self.duration / period - 1e-9))
-        k = np.arange(periods + 1)
-        at = np.minimum(start + k * period, end)  # after end: hold what is in force there
-        sample_ns = ns[0] + np.round(at * 1e9).astype(np.int64)
-        index = np.searchsorted(ns, sample_ns, side="right") - 1
-        self.commands = self.message_commands[np.maximum(index, 0)]
-        self._index_changes()
+        self.times = r.times
+        self.message_commands = r.message_commands
+        self.demands = r.demands
+        self.rejected = r.rejected
+        self.summary = r.summary
+        self.duration = r.duration
+        self.start, self.end, self.extend = r.start, r.end, r.extend
+        self.count = r.count
+        self._set_changes(r.starts, r.values)
 
     @property
     def messages(self) -> int:
@@ -332,28 +547,3 @@ class BagSource(SampledSource):
                 f"{_detail(err)}; the bag may be truncated or corrupted"
             ) from None
         return stamps, payloads
-
-    def _commands(self, vehicle: CompiledVehicle, payloads: list[Any]) -> np.ndarray:
-        """Per-thruster commands of every message."""
-        n = len(vehicle.thruster_names)
-        if self.msgtype == ARRAY:
-            for i, data in enumerate(payloads):
-                if len(data) != n:
-                    raise BagError(
-                        f"{self.path}: topic {self.topic}: message {i + 1} (t = "
-                        f"{self.times[i]:.3f} s) has {len(data)} values, the vehicle has {n} "
-                        f"thrusters ({', '.join(vehicle.thruster_names)})"
-                    )
-                if not np.all(np.isfinite(data)):
-                    raise BagError(
-                        f"{self.path}: topic {self.topic}: message {i + 1} (t = "
-                        f"{self.times[i]:.3f} s) has non-finite values: {data.tolist()}"
-                    )
-            return np.clip(np.array(payloads, dtype=float).reshape(len(payloads), n), -1.0, 1.0)
-        mapping = JoystickMap.for_vehicle(vehicle)
-        if self.msgtype == JOY:
-            demand = mapping.demands_from_joy([p[0] for p in payloads], [p[1] for p in payloads])
-        else:
-            demand = mapping.demands_from_rc(payloads)
-        self.demands = demand
-        return np.clip(commands_for_demands(vehicle, demand), -1.0, 1.0)

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Protocol
 import numpy as np
 
 from urblc.compile.vehicle import CompiledVehicle
+from urblc.errors import UrblcError
 
 if TYPE_CHECKING:  # a profile is read by the schema; flying one needs no pydantic
     from urblc.schema.profile import LoadedProfile
@@ -43,32 +44,61 @@ def commands_for_demands(vehicle: CompiledVehicle, demands: np.ndarray) -> np.nd
     return np.array(mapped).reshape(len(unique), n)[inverse.ravel()]
 
 
-class SampledSource:
-    """Commands known in advance, one row per control period (``commands[k]`` at k·period).
+class ChangePointSource:
+    """Commands known in advance as change points on the control-period grid of a run.
 
-    Subclasses fill ``period`` and ``commands`` and call ``_index_changes``.
+    ``starts[i]`` is the first control period where ``values[i]`` holds (``starts[0]`` = 0,
+    increasing, consecutive values differ); there are ``count`` periods (0 … count − 1).
+    Memory and time depend on the number of changes, not on the run's length. Subclasses
+    fill ``period`` and ``count`` and call ``_set_changes``.
     """
 
     period: float
-    commands: np.ndarray
+    count: int
+    starts: np.ndarray  # int64
+    values: np.ndarray  # (changes, n)
 
-    def _index_changes(self) -> None:
-        changed = np.any(np.diff(self.commands, axis=0) != 0.0, axis=1)
-        self._changes = np.flatnonzero(changed) + 1  # periods whose command differs
+    def _set_changes(self, starts: np.ndarray, values: np.ndarray) -> None:
+        """Keep only the periods where the command really changes."""
+        keep = np.ones(len(starts), dtype=bool)
+        keep[1:] = np.any(values[1:] != values[:-1], axis=1)
+        self.starts = np.asarray(starts, dtype=np.int64)[keep]
+        self.values = values[keep]
 
     def command(self, t: float) -> np.ndarray:
         """Commands held over the control period that contains t."""
-        i = min(round(t / self.period), len(self.commands) - 1)
-        return self.commands[i]
+        k = min(round(t / self.period), self.count - 1)
+        return self.values[int(np.searchsorted(self.starts, k, side="right")) - 1]
 
     def held_until(self, k: int, period: float) -> int:
         """First control period after k whose command differs (lets the integrator stride)."""
-        i = int(np.searchsorted(self._changes, k, side="right"))
-        return int(self._changes[i]) if i < len(self._changes) else len(self.commands)
+        i = int(np.searchsorted(self.starts, k, side="right"))
+        return int(self.starts[i]) if i < len(self.starts) else self.count
+
+    @property
+    def commands(self) -> np.ndarray:
+        """Every period's command, one row each (to inspect a short run: ``count`` rows)."""
+        if self.count > MAX_LISTED:
+            raise UrblcError(
+                f"{self.count:,} control periods are too many to list (at most "
+                f"{MAX_LISTED:,}); use command(t) and held_until(k)"
+            )
+        lengths = np.diff(np.append(self.starts, self.count))
+        return np.repeat(self.values, lengths, axis=0)
 
 
-class ProfileSource(SampledSource):
-    """A command profile, precomputed on the control-period grid of a run."""
+MAX_LISTED = 10**7  # rows ``ChangePointSource.commands`` lists
+
+
+class ProfileSource:
+    """A command profile, sampled on the control-period grid of a run, a block at a time.
+
+    Period k's command is the profile's at t = k·period (``LoadedProfile.sample``), exactly
+    as if every period were sampled at once, but only two blocks of ``BLOCK`` periods are
+    in memory: a run of any length costs the same memory.
+    """
+
+    BLOCK = 4096  # control periods sampled at once
 
     def __init__(
         self,
@@ -78,13 +108,48 @@ class ProfileSource(SampledSource):
         duration: float,
     ) -> None:
         self.profile = profile
+        self.vehicle = vehicle
         self.period = control_period
-        steps = round(duration / control_period) + 1
-        times = np.arange(steps) * control_period
-        demand, direct = profile.sample(times, vehicle.thruster_names)
-        commands = direct + commands_for_demands(vehicle, demand)
-        self.commands = np.clip(commands, -1.0, 1.0)
-        self._index_changes()
+        self.count = round(duration / control_period) + 1
+        profile.check_thrusters(vehicle.thruster_names)
+        end = 0.0
+        for seg in profile.spec.segments:  # added up as LoadedProfile.sample does
+            end = end + seg.duration
+        self._segments_end = end  # [s] from here on, every period has the same command
+        self._blocks: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+    def _block(self, b: int) -> tuple[np.ndarray, np.ndarray]:
+        """Commands of block b, and the periods in it whose command differs from the last."""
+        if b not in self._blocks:
+            k0 = b * self.BLOCK
+            k1 = min(self.count, k0 + self.BLOCK)
+            first = max(k0 - 1, 0)  # the period before too, to see a change at k0
+            times = np.arange(first, k1) * self.period
+            demand, direct = self.profile.sample(times, self.vehicle.thruster_names)
+            rows = np.clip(direct + commands_for_demands(self.vehicle, demand), -1.0, 1.0)
+            changed = np.flatnonzero(np.any(rows[1:] != rows[:-1], axis=1)) + first + 1
+            if len(self._blocks) >= 2:  # keep the block in use and the one looked ahead
+                self._blocks.pop(next(iter(self._blocks)))
+            self._blocks[b] = (rows[k0 - first :], changed)
+        return self._blocks[b]
+
+    def command(self, t: float) -> np.ndarray:
+        """Commands held over the control period that contains t."""
+        k = min(round(t / self.period), self.count - 1)
+        return self._block(k // self.BLOCK)[0][k % self.BLOCK]
+
+    def held_until(self, k: int, period: float) -> int:
+        """First control period after k whose command differs (lets the integrator stride)."""
+        b = (k + 1) // self.BLOCK
+        while b * self.BLOCK < self.count:
+            changed = self._block(b)[1]
+            later = changed[changed > k]
+            if len(later):
+                return int(later[0])
+            if b * self.BLOCK * self.period >= self._segments_end:
+                break  # past the segments: nothing changes any more
+            b += 1
+        return self.count
 
 
 class ConstantSource:

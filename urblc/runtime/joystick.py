@@ -11,7 +11,8 @@ as (1 − a)/2, 0 at rest and 1 fully pressed; a button as 1 while pressed), its
 applied (|x| ≤ d counts as 0, the rest is rescaled to reach 1 at full travel), the inputs
 summed (``axis`` − ``minus_axis`` + ``button`` − ``minus_button``), then multiplied by
 ``sign`` and ``gain`` and clipped to [−1, 1]. An input the message does not have (an index
-beyond its axes or buttons) or a non-finite reading counts as at rest: it adds 0. RC: the
+beyond its axes or buttons) or a non-finite reading counts as at rest: it adds 0 (a bag
+replay rejects such messages instead, see ``JoystickMap.joy_faults``). RC: the
 reading is (PWM − neutral) / span, clipped to [−1, 1]; a channel of 0 or 65535 (mavros
 ``OverrideRCIn``'s "release" / "no change"), or beyond the message's channels, is neutral.
 """
@@ -28,7 +29,16 @@ from urblc.schema.joymap import DOFS, RC_NO_CHANGE, RC_RELEASE, check_mapping
 if TYPE_CHECKING:
     from urblc.compile.vehicle import CompiledVehicle
 
-__all__ = ["DOFS", "RC_NO_CHANGE", "RC_RELEASE", "JoystickMap", "check_mapping"]
+__all__ = ["DOFS", "JOY_FAULTS", "RC_NO_CHANGE", "RC_RELEASE", "JoystickMap", "check_mapping"]
+
+# what ``JoystickMap.joy_faults`` finds wrong with a Joy message (0: nothing)
+JOY_FAULTS = (
+    "",
+    "NaN axes",
+    "infinite axes",
+    "fewer than {buttons} buttons",
+    "fewer than {axes} axes",
+)
 
 
 def _dead(x: np.ndarray, zone: float) -> np.ndarray:
@@ -106,6 +116,55 @@ class JoystickMap:
                 value += sign * (B[:, index] != 0)
             out[:, j] = np.clip(entry["sign"] * entry["gain"] * value, -1.0, 1.0) + 0.0  # no −0
         return out
+
+    def joy_needs(self) -> tuple[int, int]:
+        """How many axes and buttons a Joy message must have for every mapped input."""
+        axes = buttons = 0
+        for entry in self.axes.values():
+            if entry is None:
+                continue
+            for key in ("axis", "minus_axis"):
+                if entry[key] is not None:
+                    axes = max(axes, entry[key] + 1)
+            for key in ("button", "minus_button"):
+                if entry[key] is not None:
+                    buttons = max(buttons, entry[key] + 1)
+        return axes, buttons
+
+    def joy_faults(
+        self,
+        axes: Sequence[Sequence[float]] | np.ndarray,
+        buttons: Sequence[Sequence[int]] | np.ndarray,
+    ) -> np.ndarray:
+        """Why each of m Joy messages cannot be read as a demand: an index of JOY_FAULTS.
+
+        0: it can. A message is faulty when it has fewer axes or buttons than the mapping
+        reads (``joy_needs``), or a mapped axis is NaN or infinite. (``demands_from_joy``
+        reads such inputs as at rest; a replayed log rejects the message instead.)
+        """
+        need_axes, need_buttons = self.joy_needs()
+        n_axes = np.array([np.size(row) for row in axes], dtype=np.intp)
+        n_buttons = np.array([np.size(row) for row in buttons], dtype=np.intp)
+        faults = np.zeros(len(n_axes), dtype=np.intp)
+        faults[n_buttons < need_buttons] = 3
+        mapped = sorted(
+            {
+                entry[key]
+                for entry in self.axes.values()
+                if entry is not None
+                for key in ("axis", "minus_axis")
+                if entry[key] is not None
+            }
+        )
+        if mapped and len(n_axes):
+            A = _rows(axes, 0.0)
+            if A.shape[1] < need_axes:
+                A = np.hstack((A, np.zeros((len(A), need_axes - A.shape[1]))))
+            values = A[:, mapped]
+            faults[np.any(np.isinf(values), axis=1)] = 2
+            faults[np.any(np.isnan(values), axis=1)] = 1
+        faults[n_axes < need_axes] = 4
+        return faults
 
     def demand_from_joy(
         self, axes: Sequence[float], buttons: Sequence[int] | None = None

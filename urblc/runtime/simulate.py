@@ -1,9 +1,10 @@
-"""The run loop: command source -> Rosenbrock-W integration -> sampled trajectory."""
+"""The run loop: command source -> Rosenbrock-W integration -> rows (streamed or held)."""
 
 from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -87,6 +88,60 @@ def _ratio(big: float, small: float) -> int | None:
     return k if k >= 1 and abs(r - k) <= 1e-9 * r else None
 
 
+MAX_PERIODS = 10**8  # control periods a run may have
+MAX_ROWS_IN_MEMORY = 10**7  # rows ``simulate`` holds (a streamed run writes them instead)
+
+
+@dataclass(frozen=True)
+class Plan:
+    """How a run is cut, computed without allocating: control periods and output rows.
+
+    Row r is at control period ``min(r · per_output, periods)``: every output period from
+    0, then the end.
+    """
+
+    periods: int
+    per_output: int
+    period: float  # [s] the control period
+
+    @property
+    def rows(self) -> int:
+        """Output rows, both ends included."""
+        return -(-self.periods // self.per_output) + 1
+
+    def row_period(self, r: int) -> int:
+        """The control period row r is at."""
+        return min(r * self.per_output, self.periods)
+
+    def rows_until(self, k: int) -> int:
+        """How many rows are at or before control period k."""
+        return self.rows if k >= self.periods else k // self.per_output + 1
+
+
+def control_periods(duration: float, period: float) -> int:
+    """Control periods of a run of ``duration`` [s], the last maybe partial; at most MAX_PERIODS.
+
+    Computed without allocating: a run too long for the budget is refused up front.
+    """
+    if not (duration > 0 and math.isfinite(duration)):
+        raise SimulationError(f"duration must be a positive number of seconds, got {duration}")
+    ratio = duration / period - 1e-9
+    if not ratio < MAX_PERIODS:  # also an infinite ratio (a period of 1e-320 s)
+        raise SimulationError(
+            f"{duration:g} s at a control period of {period:g} s is {ratio:.3g} control "
+            f"periods; a run has at most {MAX_PERIODS:,} ({MAX_PERIODS * period:g} s at "
+            "this period): shorten it or lengthen the control period"
+        )
+    return max(1, math.ceil(ratio))
+
+
+def plan(duration: float, timing: Timing) -> Plan:
+    """The run's control periods and rows (``control_periods`` checks its length)."""
+    period = timing.control_period
+    periods = control_periods(duration, period)
+    return Plan(periods, _ratio(timing.output_period, period) or 1, period)
+
+
 class _Integrator:
     """Advances a state over intervals with a held command: fixed or adaptive steps.
 
@@ -111,14 +166,24 @@ class _Integrator:
             self.h = timing.step
         self.steps = 0
         self.rejected = 0
+        self.stopped_at: float | None = None
 
-    def advance(self, q, y, u, t0: float, t1: float, outputs: list[float], emit):
-        """Integrate from t0 to t1 with u held; call ``emit(t, q, y)`` at each output time."""
+    def advance(self, q, y, u, t0: float, t1: float, due: range, row_time, emit, stop=None):
+        """Integrate from t0 to t1 with u held; ``emit(r, t, q, y)`` for each row r in ``due``.
+
+        Row r is at time ``row_time(r)`` (within [t0, t1]). With ``stop`` (a function),
+        it is asked before every step; when it says yes, integration ends where it is and
+        ``stopped_at`` holds that time.
+        """
         step = self.stepper.step_with_error
         integrate = self.system.integrate
         t = t0
-        pending = list(outputs)
+        r, r_end = due.start, due.stop
+        tau = row_time(r) if r < r_end else math.inf
         while t1 - t > 1e-12 * max(1.0, t1):
+            if stop is not None and stop():
+                self.stopped_at = t
+                return q, y
             last = t1 - t <= self.h * (1 + 1e-9)
             h = t1 - t if last else self.h
             q1, y1, err, tangent = step(q, y, u, h, self.adaptive)
@@ -132,18 +197,136 @@ class _Integrator:
                     )
                 continue
             t_next = t1 if last else t + h
-            while pending and pending[0] <= t_next + 1e-9 * h:
-                tau = pending.pop(0)
+            while tau <= t_next + 1e-9 * h:
                 if abs(tau - t_next) <= 1e-9 * h:
-                    emit(tau, q1, y1)
+                    emit(r, tau, q1, y1)
                 else:
                     theta = (tau - t) / h
-                    emit(tau, integrate(q, theta * tangent), y + theta * (y1 - y))
+                    emit(r, tau, integrate(q, theta * tangent), y + theta * (y1 - y))
+                r += 1
+                tau = row_time(r) if r < r_end else math.inf
             q, y, t = q1, y1, t_next
             self.steps += 1
             if self.adaptive and err < 0.2 and not last and self.h * 2 <= self.h_max * (1 + 1e-9):
                 self.h *= 2  # the estimate scales with h²: doubling keeps it below 0.8
         return q, y
+
+
+_PACE_SLICE = 0.05  # [s] a paced run that may be stopped sleeps at most this long at once
+
+RowSink = Callable[[float, np.ndarray, np.ndarray, np.ndarray], None]
+"""Receives the rows of a run in order: ``sink(t, q, y, u)`` (copies it may keep)."""
+
+
+@dataclass(frozen=True)
+class Flight:
+    """What a run streamed to its sink did."""
+
+    rows: int  # rows given to the sink
+    steps: int  # integrator steps taken
+    time: float  # [s] the last row's time
+    q: np.ndarray  # Pinocchio q of the last row
+    stopped_at: float | None = None  # [s] simulated time where ``stop`` ended the run
+
+
+def fly(
+    vehicle: CompiledVehicle,
+    source: CommandSource,
+    duration: float,
+    timing: Timing | None = None,
+    system: System | None = None,
+    position: np.ndarray | None = None,
+    rpy: np.ndarray | None = None,
+    realtime: float | None = None,
+    *,
+    sink: RowSink,
+    stop: Callable[[], bool] | None = None,
+) -> Flight:
+    """Fly ``vehicle`` as ``simulate`` does, giving each row to ``sink`` as soon as it is final.
+
+    Memory does not grow with ``duration``. ``stop``: asked before every integrator step
+    and while pacing; when it answers true, the run ends there (the rows flown so far have
+    all reached the sink) and ``Flight.stopped_at`` says when.
+    """
+    timing = timing or Timing.for_vehicle(vehicle)
+    cut = plan(duration, timing)
+    if realtime is not None and not (realtime > 0 and math.isfinite(realtime)):
+        raise SimulationError(f"the real-time factor must be a positive number, got {realtime}")
+    system = system or System(vehicle)
+    q, y = system.initial_state(
+        vehicle.run.initial_position if position is None else position,
+        vehicle.run.initial_rpy if rpy is None else rpy,
+    )
+    period = timing.control_period
+    periods, rows = cut.periods, cut.rows
+
+    def row_time(r: int) -> float:
+        return cut.row_period(r) * period
+
+    integrator = _Integrator(system, timing)
+    held = getattr(source, "held_until", None)
+    observe = getattr(source, "observe", None)
+    wall_start = time.monotonic()
+
+    def pace(t: float) -> None:
+        """Wait until the wall clock reaches simulated time t (asking ``stop`` meanwhile)."""
+        assert realtime is not None
+        while True:
+            lag = wall_start + t / realtime - time.monotonic()
+            if lag <= 0 or (stop is not None and stop()):
+                return
+            time.sleep(min(lag, _PACE_SLICE) if stop is not None else lag)
+
+    # the last row given: its command may still change (the command read at its time)
+    last: list = [0.0, q.copy(), y.copy(), None]
+    given = 0
+
+    def emit(r: int, t: float, q_row: np.ndarray, y_row: np.ndarray) -> None:
+        nonlocal given
+        if realtime is not None and t < t_interval_end:
+            pace(t)  # rows inside a stride over unchanged commands: one at a time
+        sink(*last)
+        given += 1
+        last[:] = [t, q_row.copy(), y_row.copy(), np.array(u, dtype=float)]
+
+    u = source.command(0.0)
+    last[3] = np.array(u, dtype=float)
+    row, k = 1, 0
+    t_interval_end = 0.0
+    upcoming: np.ndarray | None = None  # the next period's command, if already read
+    while k < periods:
+        u = upcoming if upcoming is not None else source.command(k * period)
+        upcoming = None
+        system.set_time(k * period)  # a current time series is sampled like the commands
+        end = k + 1
+        if held is not None and not system.time_varying:
+            end = max(min(periods, held(k, period)), k + 1)
+        due = range(row, cut.rows_until(end))
+        t_interval_end = end * period
+        q, y = integrator.advance(q, y, u, k * period, end * period, due, row_time, emit, stop)
+        row = given + 1  # rows so far, the last one included
+        if integrator.stopped_at is not None:
+            break
+        if not np.all(np.isfinite(y)):
+            raise SimulationError(
+                f"the simulation diverged before t = {end * period:.3f} s; try a smaller step"
+            )
+        if observe is not None:
+            observe(end * period, q, y, system.thruster_outputs(q, y)["thrust"])
+        if realtime is not None:
+            pace(end * period)
+            if stop is not None and stop():
+                integrator.stopped_at = end * period
+                break
+        if end < periods and cut.row_period(row - 1) == end:
+            # a row shows the command from then on; read it once (a live source may change)
+            upcoming = source.command(end * period)
+            last[3] = np.array(upcoming, dtype=float)
+        k = end
+    sink(*last)
+    given += 1
+    assert integrator.stopped_at is not None or given == rows
+    return Flight(given, integrator.steps, last[0], last[1], integrator.stopped_at)
 
 
 def simulate(
@@ -159,64 +342,29 @@ def simulate(
     """Fly ``vehicle`` for ``duration`` seconds from rest at its initial pose.
 
     ``realtime``: pace the run to the wall clock, ``realtime`` simulated seconds per wall
-    second (1.0 = real time), as a live controller needs.
+    second (1.0 = real time), as a live controller needs. The rows are held in memory
+    (at most MAX_ROWS_IN_MEMORY; ``fly`` streams them instead).
     """
     timing = timing or Timing.for_vehicle(vehicle)
-    if not (duration > 0 and math.isfinite(duration)):
-        raise SimulationError(f"duration must be a positive number of seconds, got {duration}")
+    cut = plan(duration, timing)
+    if cut.rows > MAX_ROWS_IN_MEMORY:
+        raise SimulationError(
+            f"{duration:g} s at an output period of {timing.output_period:g} s is "
+            f"{cut.rows:,} rows; simulate holds at most {MAX_ROWS_IN_MEMORY:,} in memory: "
+            "stream them with urblc.runtime.simulate.fly (as urblc run does) or lengthen "
+            "the output period"
+        )
     system = system or System(vehicle)
-    q, y = system.initial_state(
-        vehicle.run.initial_position if position is None else position,
-        vehicle.run.initial_rpy if rpy is None else rpy,
-    )
-    period = timing.control_period
-    per_output = _ratio(timing.output_period, period) or 1
-    periods = max(1, math.ceil(duration / period - 1e-9))
-    row_periods = [*range(0, periods, per_output), periods]
-    rows = len(row_periods)
-    times = np.array(row_periods, dtype=float) * period
-    qs = np.empty((rows, system.nq))
-    ys = np.empty((rows, system.ny))
-    us = np.zeros((rows, system.n))
-    integrator = _Integrator(system, timing)
-    held = getattr(source, "held_until", None)
-    observe = getattr(source, "observe", None)
-    if realtime is not None and not (realtime > 0 and math.isfinite(realtime)):
-        raise SimulationError(f"the real-time factor must be a positive number, got {realtime}")
-    wall_start = time.monotonic()
-    qs[0], ys[0] = q, y
-    row, k = 1, 0
-    u = source.command(0.0)
-    us[0] = u
+    times = np.array([cut.row_period(r) for r in range(cut.rows)], dtype=float) * cut.period
+    qs = np.empty((cut.rows, system.nq))
+    ys = np.empty((cut.rows, system.ny))
+    us = np.zeros((cut.rows, system.n))
+    row = 0
 
-    def emit(t: float, q_row: np.ndarray, y_row: np.ndarray) -> None:
+    def keep(t: float, q: np.ndarray, y: np.ndarray, u: np.ndarray) -> None:
         nonlocal row
-        qs[row], ys[row], us[row] = q_row, y_row, u
+        qs[row], ys[row], us[row] = q, y, u
         row += 1
 
-    upcoming: np.ndarray | None = None  # the next period's command, if already read
-    while k < periods:
-        u = upcoming if upcoming is not None else source.command(k * period)
-        upcoming = None
-        system.set_time(k * period)  # a current time series is sampled like the commands
-        end = k + 1
-        if held is not None and not system.time_varying:
-            end = max(min(periods, held(k, period)), k + 1)
-        due = [times[r] for r in range(row, rows) if row_periods[r] <= end]
-        q, y = integrator.advance(q, y, u, k * period, end * period, due, emit)
-        if not np.all(np.isfinite(y)):
-            raise SimulationError(
-                f"the simulation diverged before t = {end * period:.3f} s; try a smaller step"
-            )
-        if observe is not None:
-            observe(end * period, q, y, system.thruster_outputs(q, y)["thrust"])
-        if realtime is not None:
-            lag = wall_start + end * period / realtime - time.monotonic()
-            if lag > 0:
-                time.sleep(lag)
-        if end < periods and row_periods[row - 1] == end:
-            # a row shows the command from then on; read it once (a live source may change)
-            upcoming = source.command(end * period)
-            us[row - 1] = upcoming
-        k = end
-    return Trajectory(times, qs, ys, us, integrator.steps)
+    flight = fly(vehicle, source, duration, timing, system, position, rpy, realtime, sink=keep)
+    return Trajectory(times, qs, ys, us, flight.steps)
