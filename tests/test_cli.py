@@ -527,6 +527,16 @@ def test_output_folder_missing(artifact: Path, tmp_path: Path, command: str) -> 
             ["--step", "nan"], "step must be a positive number of seconds, got nan", id="nan-step"
         ),
         pytest.param(
+            ["--step", "1e-300"],
+            "step must be between 1e-06 and 10000 s, got 1e-300",
+            id="step-too-short",
+        ),
+        pytest.param(
+            ["--output-period", "1e5"],
+            "output period must be between 1e-06 and 10000 s, got 100000",
+            id="output-period-too-long",
+        ),
+        pytest.param(
             ["--output-period", "0"],
             "output period must be a positive number of seconds, got 0.0",
             id="zero-output-period",

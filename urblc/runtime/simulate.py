@@ -11,6 +11,7 @@ import numpy as np
 
 from urblc.compile.vehicle import CompiledVehicle
 from urblc.errors import SimulationError
+from urblc.limits import MAX_PERIOD, MIN_PERIOD
 from urblc.runtime.commands import CommandSource
 from urblc.runtime.dynamics import System
 from urblc.runtime.integrator import Stepper
@@ -72,6 +73,10 @@ class Timing:
         ):
             if not (value > 0 and math.isfinite(value)):
                 raise SimulationError(f"{name} must be a positive number of seconds, got {value}")
+            if not MIN_PERIOD <= value <= MAX_PERIOD:  # as the overlay's simulation keys
+                raise SimulationError(
+                    f"{name} must be between {MIN_PERIOD:g} and {MAX_PERIOD:g} s, got {value:g}"
+                )
         if not (timing.tolerance >= 0 and math.isfinite(timing.tolerance)):
             raise SimulationError(f"tolerance must be 0 or positive, got {timing.tolerance}")
         if _ratio(timing.output_period, timing.control_period) is None:

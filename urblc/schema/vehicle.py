@@ -15,6 +15,7 @@ from typing import Annotated, Any
 from pydantic import BeforeValidator, Field, model_validator
 
 from urblc.errors import SpecError
+from urblc.limits import MAX_PERIOD, MIN_PERIOD
 from urblc.models import registered
 from urblc.models.propeller.schema import Thruster
 from urblc.schema.joystick import JoystickSpec
@@ -43,8 +44,6 @@ MAX_GRAVITY = 1e3  # [m/s²] Jupiter's is 24.8
 MAX_VOLUME = 1e5  # [m³] the largest submarines displace ~5e4
 MAX_AREA = 1e3  # [m²]
 MAX_COEFFICIENT = 1e9  # drag coefficients, in their units
-MIN_PERIOD = 1e-6  # [s] the shortest step, control or output period
-MAX_PERIOD = 1e4  # [s] the longest (2.8 h)
 MAX_TOLERANCE = 1.0  # local error per step, in the state's units
 NAME_PATTERN = r"^[A-Za-z0-9_-][A-Za-z0-9_.-]{0,99}$"  # a file name, never a path
 
