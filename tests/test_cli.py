@@ -332,7 +332,17 @@ def test_run_from_artifact_is_byte_identical(artifact: Path, yaml_csv: Path, out
             "run", "--vehicle", artifact, "--profile", "forward", "--duration", "2", "-o", target
         )
     )
-    assert target.read_bytes() == yaml_csv.read_bytes()
+    assert same_flight(target, yaml_csv)
+
+
+def same_flight(a: Path, b: Path) -> bool:
+    """Byte-identical CSVs but for the line naming the file the vehicle came from (the
+    overlay, or the artifact built from it: the same vehicle, the same digest)."""
+
+    def kept(path: Path) -> list[bytes]:
+        return [s for s in path.read_bytes().splitlines() if not s.startswith(b"# vehicle_source:")]
+
+    return kept(a) == kept(b)
 
 
 def test_run_default_output_is_profile_name_in_cwd(artifact: Path, tmp_path: Path) -> None:
@@ -373,7 +383,7 @@ def test_console_script_subprocess(
     assert proc.returncode == 0, proc.stderr
     assert proc.stderr == ""
     assert proc.stdout.splitlines()[-1] == f"wrote {target} ({rows_for(2.0, bluerov2)} rows)"
-    assert target.read_bytes() == yaml_csv.read_bytes()
+    assert same_flight(target, yaml_csv)
 
 
 # --- errors --------------------------------------------------------------------------------------

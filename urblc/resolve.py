@@ -12,12 +12,18 @@ from urblc.schema.profile import LoadedProfile, load_profile
 
 
 def load_any_vehicle(spec: str | Path | None) -> CompiledVehicle:
-    """A build artifact (``urblc build`` output) or an overlay YAML; default: the BlueROV2."""
+    """A build artifact (``urblc build`` output) or an overlay YAML; default: the BlueROV2.
+
+    A vehicle from an artifact has the artifact as its ``source``.
+    """
     path = vehicle_file(spec)
     if path.suffix == ".urblc" or zipfile.is_zipfile(path):
+        import dataclasses
+
         from urblc.compile.artifact import load
 
-        return load(path)
+        # the artifact is what flies: a run's CSV names it (record/meta), not its overlay
+        return dataclasses.replace(load(path), source=str(path.resolve()))
     from urblc.compile.vehicle import compile_path
 
     return compile_path(path)

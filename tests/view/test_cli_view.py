@@ -245,3 +245,18 @@ def test_a_csv_without_metadata_views_as_before(bluerov2, plain, tmp_path):
     assert invoke("view", path, "--vehicle", "bluerov2/fossen", "-o", out).exit_code == 0
     assert page_data(out.read_text())["vehicle"]["name"] == "bluerov2-fossen"
     assert invoke("plot", path).exit_code == 0 and path.with_suffix(".png").exists()
+
+
+def test_a_run_flown_from_an_artifact_views_with_that_artifact(tmp_path):
+    """The CSV names the build artifact that flew it (a lumped one here, which no overlay
+    compiles to), so `urblc view run.csv` needs no --vehicle."""
+    artifact, csv, page = tmp_path / "l.urblc", tmp_path / "l.csv", tmp_path / "l.html"
+    assert invoke("build", "bluerov2", "--lumped", "-o", artifact).exit_code == 0
+    flown = invoke(
+        "run", "--vehicle", artifact, "--profile", "forward", "--duration", "2", "-o", csv
+    )
+    assert flown.exit_code == 0, flown.output
+    assert f"# vehicle_source: {artifact.resolve()}" in csv.read_text().splitlines()[:4]
+    result = invoke("view", csv, "-o", page)
+    assert result.exit_code == 0, result.output
+    assert page_data(page.read_text(encoding="utf-8"))["vehicle"]["name"] == "bluerov2"
