@@ -173,16 +173,23 @@ def command_mapper(vehicle: CompiledVehicle):
     The one path profiles, bags and live controllers share: 6-DOF demands (and joystick
     axes, through the vehicle's joystick map) go through ``Allocation.demand_to_command``.
     """
-    from urblc.runtime.joystick import JoystickMap
+    from urblc.runtime.joystick import JOY_FAULTS, JoystickMap
 
     joystick = JoystickMap.for_vehicle(vehicle)
     alloc = vehicle.allocation
+    need_axes, need_buttons = joystick.joy_needs()
 
     def to_command(cmd) -> np.ndarray:
         if cmd.kind == "thrusters":
             return np.clip(np.array(cmd.values, dtype=float), -1.0, 1.0)
         if cmd.kind == "demand":
             return alloc.demand_to_command(np.array(cmd.values, dtype=float))
+        # a Joy message the mapping cannot read (too few axes or buttons, a NaN axis) is
+        # refused, as a replayed log refuses it: a link counts it as a rejected frame
+        fault = int(joystick.joy_faults([cmd.values], [cmd.buttons])[0])
+        if fault:
+            reason = JOY_FAULTS[fault].format(axes=need_axes, buttons=need_buttons)
+            raise UrblcError(f"the joystick mapping cannot read it ({reason})")
         return alloc.demand_to_command(joystick.demand_from_joy(cmd.values, cmd.buttons))
 
     return to_command
