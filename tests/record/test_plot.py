@@ -10,7 +10,8 @@ import pytest
 from urblc.errors import UrblcError
 from urblc.record.csv import write_csv
 from urblc.record.meta import header_lines, interrupted_line
-from urblc.record.plot import PANELS, figure, plot_csv, plot_run, read_csv, read_run, title_of
+from urblc.record.plot import PANELS, figure, plot_csv, plot_run, title_of
+from urblc.record.run_csv import read_csv, read_run
 from urblc.runtime.commands import ConstantSource
 from urblc.runtime.simulate import simulate
 

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 from urblc.errors import SpecError, UrblcError
-from urblc.record import plot as plot_module
+from urblc.record import run_csv as run_csv_module
 from urblc.record.csv import columns
 from urblc.record.meta import header_lines, interrupted_line
-from urblc.record.plot import HEADER, MAX_CSV_BYTES, CsvError, read_run
+from urblc.record.run_csv import HEADER, MAX_CSV_BYTES, CsvError, read_run
 from urblc.runtime.commands import ConstantSource
 from urblc.runtime.simulate import simulate
 
@@ -155,7 +155,7 @@ def test_rows_of_the_wrong_length_or_not_numbers(run_text, tmp_path):
 
 def test_a_bad_row_far_down_is_named_by_its_line(run_text, tmp_path, monkeypatch):
     """Rows are converted in chunks: the line number counts the file's lines, comments too."""
-    monkeypatch.setattr(plot_module, "_CHUNK", 3)
+    monkeypatch.setattr(run_csv_module, "_CHUNK", 3)
     _, with_meta = run_text
     lines = with_meta.splitlines()
     lines.insert(8, "# a comment between rows")

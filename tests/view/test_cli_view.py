@@ -18,7 +18,7 @@ from urblc.cli import main
 from urblc.compile.vehicle import compile_path
 from urblc.record.csv import columns
 from urblc.record.meta import header_lines, interrupted_line, vehicle_digest
-from urblc.record.plot import MAX_CSV_BYTES
+from urblc.record.run_csv import MAX_CSV_BYTES
 from urblc.runtime.commands import ConstantSource
 from urblc.runtime.simulate import simulate
 from urblc.view.html import page_data

@@ -42,7 +42,7 @@ def view(csv_file: Path | None, vehicle: Path | None, output: Path | None) -> No
     from urblc.view.html import design_view, playback_view, write_html
 
     if csv_file is not None:
-        from urblc.record.plot import read_run
+        from urblc.record.run_csv import read_run
         from urblc.view.trajectory import vehicle_for_run
 
         run = read_run(csv_file)

@@ -84,7 +84,7 @@ def playback_view(
     """The whole HTML page of the vehicle flying ``trajectory``.
 
     ``trajectory``: a CSV written by ``urblc run`` (its path, or the ``RunCsv`` that
-    ``urblc.record.plot.read_run`` read from it), a ``Trajectory`` from
+    ``urblc.record.run_csv.read_run`` read from it), a ``Trajectory`` from
     ``urblc.runtime.simulate.simulate`` (flown by this ``vehicle``), or a mapping with
     ``time`` [n], ``position`` [n×3], ``quaternion`` [n×4] (x, y, z, w) and optionally
     ``thrust`` [n×m] in N, one column per thruster of the vehicle, in its order, and

@@ -1,6 +1,6 @@
 """The trajectory part of a view's data block: a run's poses and thruster columns.
 
-Read from a CSV that ``urblc run`` wrote (``urblc.record.plot.read_run``, which skips and
+Read from a CSV that ``urblc run`` wrote (``urblc.record.run_csv.read_run``, which skips and
 keeps its metadata lines), or from a trajectory in memory, and checked
 (``urblc.view.html`` describes the block and writes the page). ``vehicle_for_run`` finds
 the vehicle that flew a CSV from its metadata (``urblc.record.meta``).
@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from urblc.errors import SpecError, UrblcError
-from urblc.record.plot import POSE_COLUMNS, RunCsv, read_run
+from urblc.record.run_csv import POSE_COLUMNS, RunCsv, read_run
 
 if TYPE_CHECKING:
     from urblc.compile.vehicle import CompiledVehicle
