@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import contextlib
 import errno
-import inspect
 import json
 import logging
 import os
@@ -24,7 +23,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from click.testing import CliRunner, Result
+from click.testing import Result
+from clirun import invoke, make_runner
 
 from urblc import __version__
 from urblc.cli import main
@@ -41,17 +41,6 @@ HEADER_START = "time [s],x [m]"
 def rows_for(duration: float, vehicle: CompiledVehicle) -> int:
     """CSV rows of a run: one per output period, both ends."""
     return round(duration / vehicle.run.output_period) + 1
-
-
-def make_runner() -> CliRunner:
-    """A runner that keeps stderr apart (click < 8.2 needs ``mix_stderr=False``)."""
-    if "mix_stderr" in inspect.signature(CliRunner.__init__).parameters:
-        return CliRunner(mix_stderr=False)
-    return CliRunner()
-
-
-def invoke(*args: str | Path) -> Result:
-    return make_runner().invoke(main, [str(a) for a in args])
 
 
 def ok(result: Result) -> Result:

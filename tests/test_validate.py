@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import base64
 import dataclasses
-import inspect
 import itertools
 import math
 import re
@@ -17,11 +16,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from click.testing import CliRunner, Result
+from click.testing import Result
+from clirun import invoke
 
 from urblc import __version__
 from urblc.bundled import DEFAULT_VEHICLE, bundled_vehicles
-from urblc.cli import main
 from urblc.errors import UrblcError
 from urblc.resolve import load_any_vehicle
 from urblc.validate import report as report_module
@@ -32,17 +31,6 @@ from urblc.validate.report import files_folder, write_report
 
 SUMMARY = re.compile(r"^(\d+) checks: (\d+) passed, (\d+) failed, (\d+) info$")
 PNG = b"\x89PNG\r\n\x1a\n"
-
-
-def make_runner() -> CliRunner:
-    """A runner that keeps stderr apart (click < 8.2 needs ``mix_stderr=False``)."""
-    if "mix_stderr" in inspect.signature(CliRunner.__init__).parameters:
-        return CliRunner(mix_stderr=False)
-    return CliRunner()
-
-
-def invoke(*args: str | Path) -> Result:
-    return make_runner().invoke(main, [str(a) for a in args])
 
 
 def assert_one_line_error(result: Result, fragment: str) -> None:

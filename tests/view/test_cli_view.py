@@ -4,17 +4,16 @@ the one the CSV's metadata names."""
 
 from __future__ import annotations
 
-import inspect
 import io
 import re
 from pathlib import Path
 
 import numpy as np
 import pytest
-from click.testing import CliRunner, Result
+from click.testing import Result
+from clirun import invoke
 
 from urblc.bundled import vehicle_path
-from urblc.cli import main
 from urblc.compile.vehicle import compile_path
 from urblc.record.csv import columns
 from urblc.record.meta import header_lines, interrupted_line, vehicle_digest
@@ -25,15 +24,6 @@ from urblc.view.html import page_data
 
 HEADER_ROW = "'time [s],x [m],y [m],z [m],qx [1],qy [1],qz [1],qw [1],…'"
 FLEW_IT = "give the vehicle that flew it with --vehicle"
-
-
-def invoke(*args: str | Path) -> Result:
-    runner = (
-        CliRunner(mix_stderr=False)  # click < 8.2
-        if "mix_stderr" in inspect.signature(CliRunner.__init__).parameters
-        else CliRunner()
-    )
-    return runner.invoke(main, [str(a) for a in args])
 
 
 def one_line_error(result: Result) -> str:
