@@ -19,7 +19,8 @@ from hypothesis.extra import numpy as hnp
 from urblc.cli import main
 from urblc.errors import SimulationError
 from urblc.record import csv as record_csv
-from urblc.record.csv import CsvWriter, format_rows, stream_csv, write_csv
+from urblc.record.csv import CsvWriter, stream_csv, write_csv
+from urblc.record.float_text import format_rows
 from urblc.record.meta import header_lines, interrupted_line
 from urblc.resolve import find_profile
 from urblc.runtime.commands import ConstantSource, ProfileSource, commands_for_demands
