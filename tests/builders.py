@@ -157,3 +157,16 @@ def replace_params(vehicle, name: str, params):
         dataclasses.replace(m, params=params) if m.name == name else m for m in vehicle.models
     )
     return dataclasses.replace(vehicle, models=models)
+
+
+def replace_once(text: str, old: str, new: str) -> str:
+    """``text`` with the one occurrence of ``old`` replaced (fails if there is not exactly one)."""
+    assert text.count(old) == 1, f"{old!r} occurs {text.count(old)} times"
+    return text.replace(old, new)
+
+
+def line_with(text: str, marker: str) -> int:
+    """The 1-based number of the one line of ``text`` containing ``marker``."""
+    hits = [i for i, line in enumerate(text.splitlines(), 1) if marker in line]
+    assert len(hits) == 1, f"marker {marker!r} is on lines {hits}"
+    return hits[0]

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from builders import line_with, replace_once
 
 from urblc.compile.vehicle import compile_path
 from urblc.errors import SpecError, UrblcError
@@ -72,15 +73,7 @@ THRUSTER_KEYS = (
 
 def edit(old: str, new: str, text: str = GOOD) -> str:
     """``text`` with the one occurrence of ``old`` replaced."""
-    assert text.count(old) == 1, f"{old!r} occurs {text.count(old)} times"
-    return text.replace(old, new)
-
-
-def line_with(text: str, marker: str) -> int:
-    """The 1-based number of the one line of ``text`` containing ``marker``."""
-    hits = [i for i, line in enumerate(text.splitlines(), 1) if marker in line]
-    assert len(hits) == 1, f"marker {marker!r} is on lines {hits}"
-    return hits[0]
+    return replace_once(text, old, new)
 
 
 @dataclass(frozen=True)

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+from builders import line_with, replace_once
 
 from urblc.compile.urdf import read_urdf
 from urblc.compile.vehicle import compile_path
@@ -35,14 +36,7 @@ BIG = "9" * 5000  # an integer Python cannot even turn into a string (limit: 430
 
 def edit(old: str, new: str, text: str = BASE) -> str:
     """``text`` with the one occurrence of ``old`` replaced."""
-    assert text.count(old) == 1, f"{old!r} occurs {text.count(old)} times"
-    return text.replace(old, new)
-
-
-def line_with(text: str, marker: str) -> int:
-    hits = [i for i, line in enumerate(text.splitlines(), 1) if marker in line]
-    assert len(hits) == 1, f"marker {marker!r} is on lines {hits}"
-    return hits[0]
+    return replace_once(text, old, new)
 
 
 def got(text: str) -> str:
