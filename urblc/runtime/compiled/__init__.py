@@ -1,0 +1,1 @@
+"""The compiled (numba) stepper: the numpy reference path, compiled whole."""

@@ -1,0 +1,1 @@
+"""Parameter sweeps and Monte Carlo over many runs (``urblc sweep``)."""
