@@ -1,0 +1,136 @@
+"""Many runs at once: N vehicles (or variants of one), each with its own command source.
+
+``simulate_batch`` flies every run exactly as ``urblc.runtime.simulate.simulate`` would fly
+it alone (same steps, same rows), so batching is a pure speed-up: a run's rows do not
+depend on which other runs share its batch. A run that diverges is a status and a time,
+its rows from then on NaN; it never stops the others.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from urblc.compile.vehicle import CompiledVehicle
+from urblc.errors import SimulationError, UrblcError
+from urblc.runtime.commands import CommandSource
+from urblc.runtime.simulate import Timing, Trajectory, plan, simulate
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """The rows of N runs on one output grid."""
+
+    time: np.ndarray  # (rows,) [s]
+    q: np.ndarray  # (N, rows, nq) Pinocchio q
+    y: np.ndarray  # (N, rows, ny) [v, motor currents, lagged voltages]
+    command: np.ndarray  # (N, rows, n) per-thruster u held from each row on
+    status: np.ndarray  # (N,) "ok" or "diverged"
+    diverged_at: np.ndarray  # (N,) [s] the interval where it diverged; NaN where ok
+    steps: np.ndarray  # (N,) integrator steps
+    vehicles: tuple[CompiledVehicle, ...]  # run i flew vehicles[i]
+
+    def __len__(self) -> int:
+        return len(self.status)
+
+    def trajectory(self, i: int) -> Trajectory:
+        """Run i as ``simulate`` returns a run."""
+        return Trajectory(self.time, self.q[i], self.y[i], self.command[i], int(self.steps[i]))
+
+    def columns(self, i: int) -> tuple[list[str], np.ndarray]:
+        """Run i's header names and table, as its CSV has them (``urblc.record.csv``)."""
+        from urblc.record.csv import columns
+
+        return columns(self.vehicles[i], self.trajectory(i))
+
+
+def _per_run(name: str, value, count: int | None) -> list | None:
+    """A sequence as a list (its length checked against ``count``), else None (one for all)."""
+    if isinstance(value, (list, tuple)):
+        if count is not None and len(value) != count:
+            raise UrblcError(f"simulate_batch: {len(value)} {name} for {count} runs")
+        return list(value)
+    return None
+
+
+def simulate_batch(
+    vehicles: CompiledVehicle | Sequence[CompiledVehicle],
+    sources: CommandSource | Sequence[CommandSource],
+    duration: float,
+    *,
+    timing: Timing | None = None,
+    positions: np.ndarray | None = None,
+    rpys: np.ndarray | None = None,
+    workers: int | None = None,
+) -> BatchResult:
+    """Fly N runs for ``duration`` seconds; N is the length of the sequences given.
+
+    ``vehicles`` and ``sources`` are one for all runs or one per run; ``positions`` and
+    ``rpys`` (N × 3, [m] and [rad]) start each run elsewhere than its vehicle's initial
+    pose. Every run shares ``timing`` (default: the first vehicle's). ``workers``: threads
+    stepping runs in parallel (None: every core).
+    """
+    vehicle_list = _per_run("vehicles", vehicles, None)
+    count = len(vehicle_list) if vehicle_list is not None else None
+    source_list = _per_run("sources", sources, count)
+    if count is None and source_list is not None:
+        count = len(source_list)
+    for name, array in (("positions", positions), ("rpys", rpys)):
+        if array is not None:
+            shape = np.shape(array)
+            if len(shape) != 2 or shape[1] != 3 or (count is not None and shape[0] != count):
+                raise UrblcError(f"simulate_batch: {name} must be N × 3, got shape {shape}")
+            count = shape[0] if count is None else count
+    count = 1 if count is None else count
+    if count == 0:
+        raise UrblcError("simulate_batch: no runs (N = 0)")
+    runs = [vehicle_list[i] if vehicle_list else vehicles for i in range(count)]
+    feeds = [source_list[i] if source_list else sources for i in range(count)]
+    for i, source in enumerate(feeds):
+        if not hasattr(source, "held_until"):
+            raise UrblcError(
+                f"simulate_batch: run {i}'s source is live (no held_until); a batch flies "
+                "sources known in advance (profiles, bags, constant commands)"
+            )
+    first: CompiledVehicle = runs[0]  # type: ignore[assignment]
+    timing = timing or Timing.for_vehicle(first)
+    cut = plan(duration, timing)
+    times = np.array([cut.row_period(r) for r in range(cut.rows)], dtype=float) * cut.period
+    qs, ys, us, status, when, steps = [], [], [], [], [], []
+    for i in range(count):
+        vehicle: CompiledVehicle = runs[i]  # type: ignore[assignment]
+        n = len(vehicle.thruster_names)
+        position = None if positions is None else np.asarray(positions[i], dtype=float)
+        rpy = None if rpys is None else np.asarray(rpys[i], dtype=float)
+        try:
+            traj = simulate(vehicle, feeds[i], duration, timing, position=position, rpy=rpy)
+        except SimulationError as err:
+            nq, ny = 7 + n, 6 + 3 * n
+            qs.append(np.full((cut.rows, nq), np.nan))
+            ys.append(np.full((cut.rows, ny), np.nan))
+            us.append(np.full((cut.rows, n), np.nan))
+            status.append("diverged")
+            when.append(getattr(err, "time", np.nan))
+            steps.append(0)
+            continue
+        qs.append(traj.q)
+        ys.append(traj.y)
+        us.append(traj.command)
+        status.append("ok")
+        when.append(np.nan)
+        steps.append(traj.steps)
+    shapes = {q.shape for q in qs}
+    if len(shapes) != 1:
+        raise UrblcError("simulate_batch: the vehicles of one batch must have as many thrusters")
+    return BatchResult(
+        time=times,
+        q=np.stack(qs),
+        y=np.stack(ys),
+        command=np.stack(us),
+        status=np.array(status),
+        diverged_at=np.array(when, dtype=float),
+        steps=np.array(steps, dtype=np.int64),
+        vehicles=tuple(runs),  # type: ignore[arg-type]
+    )
