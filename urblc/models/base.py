@@ -121,6 +121,11 @@ class ForceModel:
     # jacobian(p, q, nu, rel, up, out) -> bool: writes ∂wrench/∂ν into out (6×6) where it
     # is stiff and state-dependent; False (out untouched) where it contributes nothing
     jacobian: Callable[..., bool] | None = None
+    # the dotted path of a module holding numba (``@njit``) versions of ``wrench`` and
+    # ``jacobian`` with the same arguments and meaning, ``p`` as
+    # ``urblc.models.compiled.prepare`` makes it, for the compiled stepper (imported only
+    # by it, by this name: importing a model imports no numba); None: no compiled kernels
+    compiled: str | None = None
     # flow(p, t) -> (3,) or (len(t), 3): the water's velocity in the world frame [m/s]
     flow: Callable[[Params, Any], np.ndarray] | None = None
     # in_time(p) -> bool: whether ``flow`` changes with time

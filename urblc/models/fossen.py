@@ -322,4 +322,5 @@ MODEL = ForceModel(
     added_mass=lambda p: p.added_mass,
     wrench=wrench,
     jacobian=jacobian,
+    compiled="urblc.models.compiled.fossen",
 )

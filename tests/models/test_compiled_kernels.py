@@ -1,0 +1,176 @@
+"""The numba kernels (urblc.models.compiled) equal the numpy ones, to round-off.
+
+For each force model with runtime kernels, over random states (attitudes, heights across
+the surface and the floor, twists, flows) on the bundled vehicles' arrays and on small
+shapes: the compiled ``wrench``/``jacobian`` return the numpy kernel's bool and, where
+True, its numbers within 1e-12 of the size of the terms they sum.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+pytest.importorskip("numba")
+
+from urblc.models import fossen
+from urblc.models.compiled import prepare
+
+ROUND_OFF = 1e-12
+SETTINGS = settings(
+    max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True
+)
+
+unit_float = st.floats(-1.0, 1.0, allow_nan=False)
+quaternions = st.tuples(unit_float, unit_float, unit_float, unit_float).filter(
+    lambda x: sum(c * c for c in x) > 1e-2
+)
+twists = st.tuples(*[st.floats(-3.0, 3.0, allow_nan=False)] * 6)
+flows = st.one_of(st.just((0.0, 0.0, 0.0)), st.tuples(*[st.floats(-2.0, 2.0)] * 3))
+
+
+def state(quat, height, twist, flow, nq=7):
+    """q (root at ``height``), ν, ν_r = ν − [flow; 0], up (world +z in body axes), flow."""
+    x, y, z, w = np.asarray(quat) / np.linalg.norm(quat)
+    q = np.zeros(nq)
+    q[2], q[3:7] = height, (x, y, z, w)
+    # the third row of R (body → world): world +z in body axes
+    up = np.array([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)])
+    nu, flow = np.array(twist, dtype=float), np.array(flow, dtype=float)
+    rel = nu.copy()
+    rel[:3] -= flow
+    return q, nu, rel, up, flow
+
+
+def kernels(model_module: str):
+    """The compiled module a model names, and the model itself."""
+    model = importlib.import_module(f"urblc.models.{model_module}").MODEL
+    assert model.compiled == f"urblc.models.compiled.{model_module}"
+    return model, importlib.import_module(model.compiled)
+
+
+def same_wrench(model, compiled, params, args, scale):
+    """Both wrenches: same bool, and equal to ROUND_OFF × scale where True."""
+    ref, got = np.full(6, np.nan), np.full(6, np.nan)
+    hit = model.wrench(params, *args, ref)
+    assert compiled.wrench(prepare(params), *args, got) is hit
+    if hit:
+        np.testing.assert_allclose(got, ref, rtol=0.0, atol=ROUND_OFF * scale)
+    return hit
+
+
+def same_jacobian(model, compiled, params, args, scale):
+    """Both Jacobians: same bool, and equal to ROUND_OFF × scale where True."""
+    ref, got = np.full((6, 6), np.nan), np.full((6, 6), np.nan)
+    hit = model.jacobian(params, *args, ref)
+    assert compiled.jacobian(prepare(params), *args, got) is hit
+    if hit:
+        np.testing.assert_allclose(got, ref, rtol=0.0, atol=ROUND_OFF * scale)
+    return hit
+
+
+def vehicle_params(vehicle, name):
+    return next(m.params for m in vehicle.models if m.name == name)
+
+
+# --- prepare -----------------------------------------------------------------------------
+def test_prepare_makes_floats_of_0d_arrays_and_float64_c_arrays_of_the_rest():
+    from typing import NamedTuple
+
+    class P(NamedTuple):
+        level: np.ndarray
+        flags: np.ndarray
+        index: np.ndarray
+        points: np.ndarray
+        ready: float
+
+    fortran = np.asfortranarray(np.arange(6.0).reshape(2, 3))
+    frozen = np.arange(3, dtype=np.float32)
+    frozen.flags.writeable = False
+    p = prepare(P(np.array(2.5), np.array([True, False]), np.arange(3, dtype=np.int32),
+                  fortran, 1.0))  # fmt: skip
+    assert type(p) is P
+    assert type(p.level) is float and p.level == 2.5
+    assert p.flags.dtype == np.float64 and p.flags.tolist() == [1.0, 0.0]
+    assert p.index.dtype == np.int64 and p.index.tolist() == [0, 1, 2]
+    assert p.points.flags.c_contiguous and p.points.tolist() == fortran.tolist()
+    assert p.ready == 1.0
+    q = prepare(P(np.array(0.0), np.zeros(0, bool), np.zeros(0, int), frozen, 2.0))
+    assert q.points.dtype == np.float64 and q.points.flags.writeable
+
+
+# --- fossen ------------------------------------------------------------------------------
+def _fossen_cases(bluerov2, bluerov2_fossen):
+    """The bundled Fossen terms and synthetic ones with every switch on, off the origin."""
+    rng = np.random.default_rng(7)
+    a = rng.normal(size=(6, 6))
+    added = a @ a.T + np.diag([5.0, 8.0, 9.0, 0.2, 0.3, 0.1])
+    quadratic = np.array([20.0, 30.0, 40.0, 1.0, 2.0, 0.5])
+    point = np.array([0.05, -0.02, 0.11])
+    return [
+        vehicle_params(bluerov2, "fossen"),
+        vehicle_params(bluerov2_fossen, "fossen"),
+        fossen.terms(added, np.diag(np.ones(6)), quadratic, point, coriolis=True),
+        fossen.terms(added, np.zeros((6, 6)), np.zeros(6), point, coriolis=False),
+        fossen.terms(np.zeros((6, 6)), np.zeros((6, 6)), quadratic, np.zeros(3)),
+    ]
+
+
+def _fossen_scale(p, rel, flow):
+    size = np.abs(p.added_mass).max() * np.abs(rel).max() * (np.abs(rel).max() + np.abs(flow).max())
+    at_point = np.abs(p.twist_at_point).sum(axis=1).max() * np.abs(rel).max()
+    quadratic = np.abs(p.quadratic_damping).max() * at_point**2 * 3
+    return 36 * (size + quadratic) + 1e-300
+
+
+@pytest.fixture(scope="module")
+def fossen_cases(bluerov2, bluerov2_fossen):
+    return _fossen_cases(bluerov2, bluerov2_fossen)
+
+
+@SETTINGS
+@given(quat=quaternions, twist=twists, flow=flows)
+def test_fossen_kernels_equal_numpy(fossen_cases, quat, twist, flow):
+    model, compiled = kernels("fossen")
+    q, nu, rel, up, flow = state(quat, -1.0, twist, flow)
+    for p in fossen_cases:
+        scale = _fossen_scale(p, rel, flow)
+        assert same_wrench(model, compiled, p, (q, nu, rel, up, flow), scale)
+        same_jacobian(model, compiled, p, (q, nu, rel, up), scale)
+
+
+def test_fossen_jacobian_is_false_without_quadratic_damping(fossen_cases):
+    model, compiled = kernels("fossen")
+    q, nu, rel, up, _ = state((0, 0, 0, 1), 0.0, (1.0,) * 6, (0.0,) * 3)
+    out = np.full((6, 6), 7.0)
+    assert compiled.jacobian(prepare(fossen_cases[3]), q, nu, rel, up, out) is False
+    assert model.jacobian(fossen_cases[3], q, nu, rel, up, out) is False
+
+
+# --- the on-disk cache -------------------------------------------------------------------
+def test_a_second_process_loads_the_kernels_from_the_cache(fossen_cases, tmp_path):
+    """cache=True: what one process compiled, the next one loads (no compile)."""
+    code = (
+        "import numpy as np\n"
+        "from urblc.models import fossen\n"
+        "from urblc.models.compiled import prepare, fossen as k\n"
+        "p = prepare(fossen.terms(np.eye(6), np.eye(6), np.ones(6), np.zeros(3)))\n"
+        "z = np.zeros(6)\n"
+        "k.wrench(p, np.zeros(7), z, z, np.array([0, 0, 1.0]), np.zeros(3), np.empty(6))\n"
+        "k.jacobian(p, np.zeros(7), z, z, np.array([0, 0, 1.0]), np.empty((6, 6)))\n"
+        "hits = [sum(f.stats.cache_hits.values()) for f in (k.wrench, k.jacobian)]\n"
+        "print(*hits)\n"
+    )
+    run = [sys.executable, "-c", code]
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}  # a cache of its own: empty
+    first = subprocess.run(run, capture_output=True, text=True, timeout=300, check=True, env=env)
+    assert first.stdout.split() == ["0", "0"], first.stdout + first.stderr
+    again = subprocess.run(run, capture_output=True, text=True, timeout=300, check=True, env=env)
+    assert again.stdout.split() == ["1", "1"], again.stdout + again.stderr
