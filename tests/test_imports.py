@@ -1,23 +1,40 @@
-"""A run from a build artifact does not pay for the URDF tools (yourdfpy, trimesh)."""
+"""A run from a build artifact or a cached build pays for no library it does not use."""
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 
 from urblc.compile.artifact import save
 
+# what a run flies without: the compiler's (URDF, meshes, YAML, schema) and the plotters'
+NOT_ON_THE_RUN_PATH = (
+    "yourdfpy", "trimesh", "lxml", "scipy", "matplotlib", "rosbags", "yaml", "pydantic",
+    "networkx", "urblc.schema.vehicle", "urblc.schema.profile", "urblc.schema.yamlio",
+    "urblc.compile.urdf",
+)  # fmt: skip
+
+
+def _imported(args: list[str], env: dict[str, str] | None = None) -> set[str]:
+    """The modules ``urblc ARGS`` imports (``-X importtime``)."""
+    cmd = [sys.executable, "-X", "importtime", "-m", "urblc.cli", *args]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120, check=True, env=env)
+    return {line.split("|")[-1].strip() for line in proc.stderr.splitlines() if "|" in line}
+
 
 def test_run_from_artifact_imports_no_urdf_tools(bluerov2, tmp_path):
+    """From an artifact, with its profile read once (the profile cache), nothing but the
+    run's own libraries."""
     artifact = tmp_path / "b.urblc"
     save(bluerov2, artifact)
-    cmd = [sys.executable, "-X", "importtime", "-m", "urblc.cli", "run", "--vehicle",
-           str(artifact), "--profile", "forward", "--duration", "1", "-o",
-           str(tmp_path / "f.csv")]  # fmt: skip
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120, check=True)
-    imported = {line.split("|")[-1].strip() for line in proc.stderr.splitlines() if "|" in line}
+    env = {**os.environ, "URBLC_CACHE_DIR": str(tmp_path / "cache")}
+    args = ["run", "--vehicle", str(artifact), "--profile", "forward", "--duration", "1",
+            "-o", str(tmp_path / "f.csv")]  # fmt: skip
+    assert "yourdfpy" not in _imported(args, env)  # its profile read through pydantic
+    imported = _imported(args, env)
     assert "pinocchio" in imported
-    for heavy in ("yourdfpy", "trimesh", "scipy", "matplotlib", "rosbags"):
+    for heavy in NOT_ON_THE_RUN_PATH:
         assert heavy not in imported, f"{heavy} imported by a run from an artifact"
 
 
@@ -40,3 +57,17 @@ def test_loading_and_flying_an_artifact_needs_no_schema(bluerov2_fossen, tmp_pat
         [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True
     )
     assert proc.stdout.strip() == "[]", proc.stdout
+
+
+def test_a_cached_run_of_an_overlay_imports_no_compiler_or_schema(tmp_path):
+    """The second `urblc run --profile forward` of the bundled overlay loads its cached
+    build and cached profile: no YAML parser, schema, URDF or mesh library."""
+    env = {**os.environ, "URBLC_CACHE_DIR": str(tmp_path / "cache")}
+    args = ["run", "--profile", "forward", "--duration", "1", "-o", str(tmp_path / "f.csv")]
+    first = _imported(args, env)
+    assert {"yourdfpy", "pydantic", "yaml"} <= first  # a miss compiles
+    cached = _imported(args, env)
+    assert "pinocchio" in cached and "urblc.compile.cache" in cached
+    for heavy in NOT_ON_THE_RUN_PATH:
+        assert heavy not in cached, f"{heavy} imported by a cached run"
+    assert "yourdfpy" in _imported([*args, "--no-cache"], env)

@@ -4,17 +4,22 @@ from __future__ import annotations
 
 import zipfile
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from urblc.bundled import bundled_vehicles, log_path, vehicle_path
-from urblc.compile.vehicle import CompiledVehicle
 from urblc.errors import SpecError, UrblcError
-from urblc.schema.profile import LoadedProfile, load_profile
+
+if TYPE_CHECKING:  # a cached run imports neither the compiler's libraries nor the schema
+    from urblc.compile.vehicle import CompiledVehicle
+    from urblc.schema.profile import LoadedProfile
 
 
-def load_any_vehicle(spec: str | Path | None) -> CompiledVehicle:
+def load_any_vehicle(spec: str | Path | None, cache: bool | None = None) -> CompiledVehicle:
     """A build artifact (``urblc build`` output) or an overlay YAML; default: the BlueROV2.
 
-    A vehicle from an artifact has the artifact as its ``source``.
+    A vehicle from an artifact has the artifact as its ``source``. An overlay's build comes
+    from the build cache (``urblc.compile.cache``) unless ``cache`` is false (None:
+    ``urblc.compile.cache.enabled``, which ``--no-cache`` clears).
     """
     path = vehicle_file(spec)
     if path.suffix == ".urblc" or zipfile.is_zipfile(path):
@@ -24,9 +29,9 @@ def load_any_vehicle(spec: str | Path | None) -> CompiledVehicle:
 
         # the artifact is what flies: a run's CSV names it (record/meta), not its overlay
         return dataclasses.replace(load(path), source=str(path.resolve()))
-    from urblc.compile.vehicle import compile_path
+    from urblc.compile.cache import cached_vehicle
 
-    return compile_path(path)
+    return cached_vehicle(path, use_cache=cache)
 
 
 def vehicle_file(spec: str | Path | None) -> Path:
@@ -72,7 +77,12 @@ def profile_names(vehicle: CompiledVehicle) -> list[Path]:
 
 
 def find_profile(vehicle: CompiledVehicle, name: str) -> LoadedProfile:
-    """A profile by file path, or by name among the vehicle's profiles."""
+    """A profile by file path, or by name among the vehicle's profiles.
+
+    Read through the cache (``urblc.compile.cache.cached_profile``; ``cache.enabled``).
+    """
+    from urblc.compile.cache import cached_profile as load_profile
+
     path = Path(name)
     if path.suffix in (".yaml", ".yml") or path.exists():
         if not path.exists():
