@@ -40,6 +40,14 @@ def _timing_options(func):
         ),
         click.option("--plot", is_flag=True, help="Also write <csv>.png (see `urblc plot`)."),
         click.option("--view", is_flag=True, help="Also write <csv>.html (see `urblc view`)."),
+        click.option(
+            "--no-cache",
+            is_flag=True,
+            expose_value=False,  # read by _vehicle_and_timing from the click context
+            callback=lambda ctx, _, value: ctx.meta.__setitem__(_NO_CACHE, value),
+            help="Compile the overlay (and read the profile) afresh, not from the build "
+            "cache ($URBLC_CACHE_DIR, else ~/.cache/urblc); the cache is left as it was.",
+        ),
     ]
     for option in reversed(options):
         func = option(func)
@@ -59,12 +67,21 @@ def _link_logging() -> None:
         log.propagate = False
 
 
+_NO_CACHE = "urblc.no_cache"  # --no-cache, in the click context's meta
+
+
 def _vehicle_and_timing(vehicle, step, output_period, tolerance):
-    """The vehicle a command flies, and its timing with the command line's overrides."""
+    """The vehicle a command flies, and its timing with the command line's overrides.
+
+    An overlay's build comes from the build cache unless --no-cache was given.
+    """
+    from urblc.compile import cache
     from urblc.resolve import load_any_vehicle
     from urblc.runtime.simulate import Timing
 
-    compiled = load_any_vehicle(vehicle)
+    context = click.get_current_context(silent=True)
+    cache.enabled = not (context is not None and context.meta.get(_NO_CACHE, False))
+    compiled = load_any_vehicle(vehicle, cache=cache.enabled)
     return compiled, Timing.for_vehicle(
         compiled, step=step, output_period=output_period, tolerance=tolerance
     )
