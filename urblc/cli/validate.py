@@ -31,12 +31,18 @@ from urblc.errors import UrblcError
 @click.option(
     "--strict", is_flag=True, help="Exit with status 1 if any check with a reference fails."
 )
+@click.option(
+    "--no-cache",
+    is_flag=True,
+    help="Compile the overlay afresh, not from the build cache (see `urblc run --help`).",
+)
 def validate(
     vehicle_arg: str | None,
     vehicle_opt: str | None,
     output: Path | None,
     fmt: str | None,
     strict: bool,
+    no_cache: bool,
 ) -> None:
     """Check a vehicle's model against references and write one report with plots.
 
@@ -68,7 +74,7 @@ def validate(
     from urblc.validate import validate as run_checks
     from urblc.validate.report import write_report
 
-    compiled = load_any_vehicle(spec)
+    compiled = load_any_vehicle(spec, cache=not no_cache)
     if output is None:
         stem = compiled.name.replace("/", "-")
         output = Path(f"{stem}-validate.{fmt.lower() if fmt else 'html'}")
