@@ -21,14 +21,23 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from urblc.compile.vehicle import CompiledVehicle
 from urblc.errors import BagError, UrblcError
-from urblc.runtime.bag import ARRAY, JOY, OVERRIDE_RC_IN, RC, BagSource, bag_topics, replay
+from urblc.runtime.bag import (
+    ARRAY,
+    JOY,
+    OVERRIDE_RC_IN,
+    RC,
+    RCOUT,
+    BagSource,
+    bag_topics,
+    replay,
+)
 from urblc.runtime.commands import ConstantSource
 from urblc.runtime.dynamics import System
 from urblc.runtime.simulate import simulate
 
 BASE = 1_700_000_000 * 10**9  # [ns] bag time of a plausible recording
 STRING = "std_msgs/msg/String"
-SUPPORTED = f"{JOY}, {RC}, {ARRAY}"
+SUPPORTED = f"{JOY}, {RC}, {ARRAY}, {RCOUT}"
 REST = [0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0]  # xbox: LT (2) and RT (5) rest at +1
 OVERRIDE_RC_IN_8 = "uint16[8] channels\n"  # older mavros
 

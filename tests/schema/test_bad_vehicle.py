@@ -63,8 +63,8 @@ simulation:
 """
 
 TOP_KEYS = (
-    "defaults, description, fossen, initial, joystick, links, name, profiles, simulation, "
-    "thrusters, urdf, water"
+    "ardusub, defaults, description, fossen, initial, joystick, links, name, profiles, "
+    "simulation, thrusters, urdf, water"
 )
 THRUSTER_KEYS = (
     "axis, direction, link, model, motor, position, preset, propeller, rotor, supply, table"

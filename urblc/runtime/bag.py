@@ -8,9 +8,15 @@ One topic drives the run:
 - ``mavros_msgs/msg/OverrideRCIn``: PWM channels -> the RC mapping -> demand (a ROS 2 bag
   without the type's definition is read with a bundled one, ``uint16[18] channels``);
 - ``std_msgs/msg/Float64MultiArray``: one command u per thruster, in the vehicle's order,
-  clipped to [−1, 1].
+  clipped to [−1, 1];
+- ``mavros_msgs/msg/RCOut``: what ArduSub sent its motors (PWM per servo channel) -> one
+  command per thruster through the overlay's ``ardusub`` map (``urblc.schema.ardusub``:
+  u = ±(PWM − neutral) / span, clipped to [−1, 1]); no allocation, the log already is
+  per motor. mavros_msgs is not among rosbags' stock types: a bag without the definition
+  is read with a bundled one (``std_msgs/Header header``, ``uint16[] channels``).
 
-A demand goes through ``vehicle.allocation.demand_to_command``, as a profile's does.
+A demand (Joy, OverrideRCIn) goes through ``vehicle.allocation.demand_to_command``, as a
+profile's does.
 
 Time base: bag time, the time each message was recorded (not its header stamp). Run time
 t = 0 is the first message on the topic plus ``start``; each message holds until the next
@@ -25,6 +31,8 @@ between them.
 A Joy message the mapping cannot read (a mapped axis NaN or infinite, fewer axes or buttons
 than the mapping reads) is rejected: the command before it holds (the thrusters are off
 before the first readable one), and ``BagSource.summary`` counts the rejected in one line.
+So is an RCOut message with fewer channels than the map reads or a mapped channel's PWM
+outside the map's [min, max] (0, a disabled output, too).
 """
 
 from __future__ import annotations
@@ -47,7 +55,8 @@ from urblc.runtime.simulate import control_periods
 JOY = "sensor_msgs/msg/Joy"
 RC = "mavros_msgs/msg/OverrideRCIn"
 ARRAY = "std_msgs/msg/Float64MultiArray"
-SUPPORTED_TYPES = (JOY, RC, ARRAY)
+RCOUT = "mavros_msgs/msg/RCOut"
+SUPPORTED_TYPES = (JOY, RC, ARRAY, RCOUT)
 
 # mavros_msgs/msg/OverrideRCIn as ROS 2 (and Noetic) mavros define it; ROS 1 bags carry
 # their own definition (older mavros: uint16[8] channels), which is used instead.
@@ -55,6 +64,12 @@ OVERRIDE_RC_IN = """\
 uint16 CHAN_RELEASE=0
 uint16 CHAN_NOCHANGE=65535
 uint16[18] channels
+"""
+
+# mavros_msgs/msg/RCOut (ROS 1 and ROS 2 mavros alike): the servo outputs, PWM [µs] each
+RC_OUT = """\
+std_msgs/Header header
+uint16[] channels
 """
 
 _MAGIC = (
@@ -133,12 +148,13 @@ def _resolve(path: Path | str) -> Path:
 
 
 def _typestore(ros1: bool) -> Any:
-    """The stock message types of ROS 1 Noetic or ROS 2 Humble, plus OverrideRCIn."""
+    """The stock message types of ROS 1 Noetic or ROS 2 Humble, plus OverrideRCIn and RCOut."""
     from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
     store = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
-    if RC not in store.fielddefs:
-        store.register(get_types_from_msg(OVERRIDE_RC_IN, RC))
+    for name, text in ((RC, OVERRIDE_RC_IN), (RCOUT, RC_OUT)):
+        if name not in store.fielddefs:
+            store.register(get_types_from_msg(text, name))
     return store
 
 
@@ -264,17 +280,21 @@ def replay(
     extend: float = 0.0,
     where: str = "<bag>",
     topic: str = "<topic>",
+    motors: dict[str, Any] | None = None,
 ) -> Replay:
     """Turn a topic's messages into the commands of a run; anything unusable is a BagError.
 
     ``stamps``: bag times [ns]; ``payloads``: per message what ``BagSource`` reads (Joy:
-    (axes, buttons); RC: channels; Float64MultiArray: data). The command of control
+    (axes, buttons); RC, RCOut: channels; Float64MultiArray: data). ``motors``: for RCOut,
+    the ArduSub motor map (``ArduSubSpec.mapping``; default: the vehicle's, see
+    ``ardusub_motors``). The command of control
     period k is that of the last message at or before bag time first + start + k·period
     (clamped to ``end``), found per message rather than per period: memory and time grow
     with the messages, not with the gaps between them. A Joy message the mapping cannot
     read (``JoystickMap.joy_faults``: NaN or infinite axes, too few axes or buttons) is
     rejected: the command before it holds (zero before the first good one), and
-    ``summary`` counts them.
+    ``summary`` counts them; so is an RCOut message with too few channels or a mapped PWM
+    outside the map's range.
     """
     period = _check_seconds(where, "the control period", period, positive=True)
     start = _check_seconds(where, "start", start)
@@ -324,8 +344,10 @@ def replay(
         count = control_periods(duration, period) + 1
     except SimulationError as err:
         raise BagError(f"{where}: {err}") from None
+    if msgtype == RCOUT and motors is None:
+        motors = ardusub_motors(vehicle, where, topic)
     commands, demands, rejected, summary = _message_commands(
-        vehicle, msgtype, payloads, times, where, topic
+        vehicle, msgtype, payloads, times, where, topic, motors
     )
     first = _first_periods(rel, period, start, end, count)
     # the command of period k: the last message whose first period is k or earlier
@@ -378,6 +400,7 @@ def _message_commands(
     times: np.ndarray,
     where: str,
     topic: str,
+    motors: dict[str, Any] | None = None,
 ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, str | None]:
     """Per message: the command in force from it on, its demand, whether it was rejected.
 
@@ -386,6 +409,9 @@ def _message_commands(
     n = len(vehicle.thruster_names)
     m = len(payloads)
     rejected = np.zeros(m, dtype=bool)
+    if msgtype == RCOUT:
+        assert motors is not None
+        return _motor_commands(motors, payloads, where, topic)
     if msgtype == ARRAY:
         for i, data in enumerate(payloads):
             if len(data) != n:
@@ -436,6 +462,121 @@ def _message_commands(
     return commands, demand, rejected, summary
 
 
+# what ``_motor_commands`` finds wrong with an RCOut message (0: nothing)
+MOTOR_FAULTS = ("", "fewer than {channels} channels", "a PWM outside {low:g}–{high:g} µs")
+
+
+def _motor_commands(
+    motors: dict[str, Any], payloads: list[Any], where: str, topic: str
+) -> tuple[np.ndarray, None, np.ndarray, str | None]:
+    """RCOut messages -> per thruster commands through the ArduSub map (see ``replay``)."""
+    pwm = motors["pwm"]
+    neutral, span, low, high = (float(pwm[k]) for k in ("neutral", "span", "min", "max"))
+    channels = np.asarray(motors["channels"], dtype=np.intp) - 1  # 0-based
+    sign = np.where(np.asarray(motors["reversed"], dtype=bool), -1.0, 1.0)
+    m = len(payloads)
+    need = int(channels.max()) + 1
+    faults = np.zeros(m, dtype=np.intp)
+    values = np.full((m, len(channels)), neutral)
+    for i, row in enumerate(payloads):
+        row = np.asarray(row, dtype=float).ravel()
+        if len(row) < need:
+            faults[i] = 1
+            continue
+        picked = row[channels]
+        if not np.all((picked >= low) & (picked <= high)):  # NaN fails too
+            faults[i] = 2
+            continue
+        values[i] = picked
+    rejected = faults > 0
+    texts = {code: MOTOR_FAULTS[code].format(channels=need, low=low, high=high) for code in (1, 2)}
+    kinds = [(int(np.sum(faults == code)), texts[code]) for code in (1, 2)]
+    kinds = [(count, text) for count, text in kinds if count]
+    what = kinds[0][1] if len(kinds) == 1 else ", ".join(f"{c} with {t}" for c, t in kinds)
+    if rejected.all():
+        raise BagError(
+            f"{where}: topic {topic}: all {m} messages rejected ({what}); nothing to replay"
+        )
+    summary = None
+    if rejected.any():
+        summary = (
+            f"bag: {int(rejected.sum())} of {m} {topic} messages rejected ({what}), the "
+            "previous command held"
+        )
+    commands = np.clip((values - neutral) / span, -1.0, 1.0) * sign + 0.0  # no −0
+    if rejected.any():  # hold the command in force before each rejected message
+        held = np.maximum.accumulate(np.where(rejected, -1, np.arange(m)))
+        commands = np.where((held >= 0)[:, None], commands[np.maximum(held, 0)], 0.0)
+    return commands, None, rejected, summary
+
+
+def ardusub_motors(vehicle: CompiledVehicle, where: Path | str, topic: str) -> dict[str, Any]:
+    """The vehicle's ArduSub motor map (``ArduSubSpec.mapping``), or a BagError saying why not.
+
+    A compiled vehicle that carries the map (``vehicle.ardusub``) gives it; otherwise it is
+    read from the overlay the vehicle was built from (``vehicle.source``).
+    """
+    mapping = getattr(vehicle, "ardusub", None)
+    source = Path(vehicle.source) if vehicle.source else None
+    if mapping is None and source is not None and source.suffix in (".yaml", ".yml"):
+        mapping = _overlay_motors(vehicle, source, where)
+    if mapping is None:
+        if source is not None and source.suffix in (".yaml", ".yml"):
+            where_map = f"its overlay {source} has no 'ardusub' section"
+        else:
+            where_map = (
+                f"it was loaded from {source or 'memory'}, which does not carry the map; "
+                "give the overlay YAML with --vehicle"
+            )
+        raise BagError(
+            f"{where}: topic {topic} holds ArduSub motor outputs ({RCOUT}); replaying them "
+            f"needs the vehicle's 'ardusub: motors:' map from each thruster "
+            f"({', '.join(vehicle.thruster_names)}) to its servo channel, and "
+            f"{vehicle.name}: {where_map} (docs/vehicle-format.md, `ardusub`)"
+        )
+    _check_motors(mapping, len(vehicle.thruster_names), where)
+    return mapping
+
+
+def _overlay_motors(
+    vehicle: CompiledVehicle, source: Path, where: Path | str
+) -> dict[str, Any] | None:
+    """The map of the overlay ``source`` (None if it has none or is gone)."""
+    if not source.is_file():
+        return None
+    from urblc.schema.vehicle import load_vehicle
+
+    spec = load_vehicle(source).spec
+    if spec.ardusub is None:
+        return None
+    if list(spec.thrusters) != list(vehicle.thruster_names):
+        raise BagError(
+            f"{where}: {source} now has thrusters {', '.join(spec.thrusters)}, the vehicle "
+            f"was built with {', '.join(vehicle.thruster_names)}; rebuild it"
+        )
+    return spec.ardusub.mapping(list(vehicle.thruster_names))
+
+
+def _check_motors(mapping: Any, n: int, where: Path | str) -> None:
+    """A map of the shape ``ArduSubSpec.mapping`` gives, for n thrusters (BagError if not)."""
+    try:
+        ok = (
+            len(mapping["channels"]) == n
+            and len(mapping["reversed"]) == n
+            and all(isinstance(c, int) and c >= 1 for c in mapping["channels"])
+            and all(math.isfinite(float(mapping["pwm"][k])) for k in ("neutral", "span"))
+            and float(mapping["pwm"]["span"]) > 0
+            and float(mapping["pwm"]["min"]) < float(mapping["pwm"]["max"])
+        )
+    except (KeyError, TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise BagError(
+            f"{where}: the vehicle's ArduSub motor map is not one channel and direction per "
+            f"thruster ({n}) with a PWM range: {mapping!r}"
+        )
+
+
 def _faults(faults: np.ndarray, mapping: JoystickMap) -> str:
     """'3 NaN axes, 1 fewer than 6 axes' (just 'NaN axes' when there is one kind)."""
     need_axes, need_buttons = mapping.joy_needs()
@@ -456,8 +597,10 @@ class BagSource(ChangePointSource):
     ``held_until(k)`` sample them per control period (``commands`` lists every period's,
     for a short run). ``start``/``end`` trim the topic [s of bag time from its first
     message; ``end`` default: its last message]; ``extend`` [s] runs on after ``end``
-    holding the command in force there. ``rejected`` marks the Joy messages that could
-    not be read; ``summary`` is the line that counts them (None if there are none).
+    holding the command in force there. ``rejected`` marks the Joy and RCOut messages that
+    could not be read; ``summary`` is the line that counts them (None if there are none).
+    ``motors``: for an RCOut topic, the ArduSub motor map (default: the vehicle's,
+    ``ardusub_motors``).
     """
 
     def __init__(
@@ -470,6 +613,7 @@ class BagSource(ChangePointSource):
         start: float = 0.0,
         end: float | None = None,
         extend: float = 0.0,
+        motors: dict[str, Any] | None = None,
     ) -> None:
         path = _resolve(path)
         self.path = path
@@ -489,6 +633,8 @@ class BagSource(ChangePointSource):
             topics = _topics(reader)
             self.topic = _choose(path, topics, topic)
             self.msgtype = next(t[1] for t in topics if t[0] == self.topic)
+            if self.msgtype == RCOUT and motors is None:  # before reading a long log
+                motors = ardusub_motors(vehicle, path, self.topic)
             stamps, payloads = self._read(reader, vehicle)
         r = replay(
             vehicle,
@@ -501,6 +647,7 @@ class BagSource(ChangePointSource):
             extend=extend,
             where=str(path),
             topic=self.topic,
+            motors=motors,
         )
         self.period = period
         self.times = r.times
@@ -535,7 +682,7 @@ class BagSource(ChangePointSource):
                 msg = deserialize(raw, msgtype)
                 if msgtype == JOY:
                     payloads.append((np.asarray(msg.axes, float), np.asarray(msg.buttons, float)))
-                elif msgtype == RC:
+                elif msgtype in (RC, RCOUT):
                     payloads.append(np.asarray(msg.channels, float))
                 else:
                     payloads.append(np.asarray(msg.data, float))

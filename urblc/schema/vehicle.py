@@ -18,6 +18,7 @@ from urblc.errors import SpecError
 from urblc.limits import MAX_PERIOD, MIN_PERIOD
 from urblc.models import registered
 from urblc.models.propeller.schema import Thruster
+from urblc.schema.ardusub import ArduSubSpec, check_motors
 from urblc.schema.joystick import JoystickSpec
 from urblc.schema.presets import apply_preset
 from urblc.schema.yamlio import KeyPath, LineMap, load_yaml, validate
@@ -189,6 +190,11 @@ class VehicleSpec(Frozen):
         description="how joystick axes and RC channels drive the demand axes (docs/joystick.md); "
         "default: the xbox preset",
     )
+    ardusub: ArduSubSpec | None = Field(
+        None,
+        description="how ArduSub's motor outputs (mavros RCOut, PWM per servo channel) map "
+        "onto the thrusters, for `urblc replay` of a motor log (see `ardusub`); null: none",
+    )
 
 
 @dataclass(frozen=True)
@@ -267,6 +273,8 @@ def load_vehicle(path: Path | str) -> LoadedVehicle:
             f"output_period {sim.output_period} s must be a multiple of control_period "
             f"{sim.control_period} s",
         )
+    if spec.ardusub is not None:
+        check_motors(spec.ardusub, list(spec.thrusters), lines)
     loaded = LoadedVehicle(spec, path, lines, models)
     for model in registered():
         if model.validate is not None:

@@ -105,6 +105,25 @@ thrusters:
   t5: {link: thruster_5, axis: [0.0, 0.0, 1.0], direction: -1}
   t6: {link: thruster_6, axis: [0.0, 0.0, 1.0], direction: 1}
 
+# ArduSub's motor outputs (mavros RCOut) -> these thrusters, for `urblc replay` of a motor log.
+# ArduSub's vectored frame (FRAME_CONFIG 1, the BlueROV2's; ArduSub docs "Sub Frame
+# Configurations", factors in libraries/AP_Motors/AP_Motors6DOF.cpp, SUB_FRAME_VECTORED) numbers
+# its motors as above: 1 front right, 2 front left, 3 rear right, 4 rear left, 5 right and
+# 6 left vertical, each on MAIN OUT n. Its factors (forward, lateral, yaw, throttle, roll) say
+# which way a positive output (PWM > 1500) pushes, in its FRD body frame: motor 1 backward
+# and right, 2 backward and left, 3 forward and right, 4 forward and left, 5 and 6 down. In
+# FLU that is −axis for t1, t2, t5 and t6 and +axis for t3 and t4: so 1, 2, 5, 6 are reversed.
+# (Motor directions as ArduSub's defaults, MOT_n_DIRECTION = 1.)
+ardusub:
+  frame: vectored
+  motors:
+    t1: {channel: 1, reversed: true}
+    t2: {channel: 2, reversed: true}
+    t3: {channel: 3, reversed: false}
+    t4: {channel: 4, reversed: false}
+    t5: {channel: 5, reversed: true}
+    t6: {channel: 6, reversed: true}
+
 simulation:
   step: 1.0             # [s] largest step; the error control shortens it where needed
   control_period: 0.02  # [s] commands sampled at 50 Hz
