@@ -259,6 +259,15 @@ def _fly(compiled, source, length, timing, target, label, realtime=None, plot=Fa
     "cannot be (name not resolved, refused, unreachable, no hello), stop with an error "
     "and write nothing. 0 = start at once and keep trying in the background.",
 )
+@click.option(
+    "--ros2",
+    is_flag=True,
+    help="Fly as the ROS 2 node 'urblc' (needs urblc[ros2]; docs/ros2.md): commands from "
+    "/joy, /cmd_wrench, /thruster_commands; /odom, /imu, /clock, ... out. Paced at "
+    "--realtime (default 1; inf: as fast as possible); --wait: seconds to wait for a "
+    "first command (then it flies anyway); --hold as with --control.",
+)
+@click.option("--namespace", help="With --ros2: the node's namespace (its topics' prefix).")
 @_timing_options
 def run(
     vehicle: Path | None,
@@ -274,6 +283,8 @@ def run(
     tolerance: float | None,
     plot: bool,
     view: bool,
+    ros2: bool = False,
+    namespace: str | None = None,
 ) -> None:
     """Fly a vehicle through a command profile (or from a live controller), write a CSV.
 
@@ -282,6 +293,11 @@ def run(
     roll/pitch/yaw; body-frame (FLU) linear and angular velocity; and per thruster its
     command, voltage, rotor speed, thrust and current. Units are in the header.
     """
+    if ros2 or namespace is not None:  # urblc/cli/ros2.py
+        from urblc.cli.ros2 import run_ros2
+
+        return run_ros2(ros2, namespace, vehicle, profile, control, duration, realtime, hold,
+                        wait, output, step, output_period, tolerance, plot, view)  # fmt: skip
     from urblc.resolve import find_profile
     from urblc.runtime.commands import ProfileSource
 
