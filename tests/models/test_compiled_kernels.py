@@ -174,3 +174,76 @@ def test_a_second_process_loads_the_kernels_from_the_cache(fossen_cases, tmp_pat
     assert first.stdout.split() == ["0", "0"], first.stdout + first.stderr
     again = subprocess.run(run, capture_output=True, text=True, timeout=300, check=True, env=env)
     assert again.stdout.split() == ["1", "1"], again.stdout + again.stderr
+
+
+# --- seabed ------------------------------------------------------------------------------
+def _seabed_cases(bluerov2, bluerov2_urbl):
+    """The bundled floors (336 and 320 contact points) and a box's eight corners."""
+    from urblc.models import seabed
+
+    corners = np.array([[x, y, z] for x in (-0.2, 0.3) for y in (-0.1, 0.1) for z in (-0.1, 0.05)])
+    return [
+        vehicle_params(bluerov2, "seabed"),
+        vehicle_params(bluerov2_urbl, "seabed"),
+        seabed.seabed_params(corners, 12.0, 9.81, -2.0),
+    ]
+
+
+@pytest.fixture(scope="module")
+def seabed_cases(bluerov2, bluerov2_urbl):
+    return _seabed_cases(bluerov2, bluerov2_urbl)
+
+
+def _seabed_scales(p, q, nu, up):
+    """Σ over the touching points of |force| (1 + |p|), and of (c + s)(1 + |p|)²."""
+    from urblc.models import seabed
+
+    contact = seabed._contact(p, float(q[2]), up, nu)
+    if contact is None:
+        return 1.0, 1.0
+    point, force, _, damping, slip = contact
+    arm = 1.0 + np.linalg.norm(point, axis=1)
+    return float((np.abs(force).sum(axis=1) * arm).sum()), float(((damping + slip) * arm**2).sum())
+
+
+@SETTINGS
+@given(
+    quat=quaternions,
+    # from under the floor to out of its reach (0.31 m for the BlueROV2), and far above it
+    above=st.one_of(st.floats(-0.15, 0.45), st.just(10.0)),
+    twist=st.tuples(*[st.floats(-0.5, 0.5, allow_nan=False)] * 6),
+    flow=flows,
+)
+def test_seabed_kernels_equal_numpy(seabed_cases, quat, above, twist, flow):
+    model, compiled = kernels("seabed")
+    hits = set()
+    for p in seabed_cases:
+        q, nu, rel, up, flow = state(quat, float(p.level) + above, twist, flow)
+        force, stiff = _seabed_scales(p, q, nu, up)
+        hit = same_wrench(model, compiled, p, (q, nu, rel, up, flow), force)
+        assert same_jacobian(model, compiled, p, (q, nu, rel, up), stiff) is hit
+        hits.add(hit)
+    if above >= 0.45:
+        assert hits == {False}
+
+
+def test_seabed_kernels_see_resting_sliding_and_lifting_points(seabed_cases):
+    """The three branches of a point's force: held (no slip), sliding, lifting (f_n = 0)."""
+    model, compiled = kernels("seabed")
+    p = seabed_cases[2]  # corners at z = −0.1 and 0.05: the lower four touch 1 mm deep
+    for twist in [(0.0,) * 6, (0.3, -0.2, 0.0, 0.0, 0.0, 0.4), (0.0, 0.0, 5.0, 0.1, 0.0, 0.0)]:
+        q, nu, rel, up, flow = state((0, 0, 0, 1), float(p.level) + 0.099, twist, (0.0,) * 3)
+        force, stiff = _seabed_scales(p, q, nu, up)
+        assert same_wrench(model, compiled, p, (q, nu, rel, up, flow), force)
+        assert same_jacobian(model, compiled, p, (q, nu, rel, up), stiff)
+
+
+def test_the_compiled_seabed_has_the_models_constants():
+    from urblc.models import seabed
+    from urblc.models.compiled import seabed as compiled
+
+    assert (compiled.FRICTION, compiled.SLIP, compiled.ENGAGE) == (
+        seabed.FRICTION,
+        seabed.SLIP,
+        seabed.ENGAGE,
+    )

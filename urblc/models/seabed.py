@@ -224,4 +224,5 @@ MODEL = ForceModel(
     check=check,
     wrench=wrench,
     jacobian=jacobian,
+    compiled="urblc.models.compiled.seabed",
 )
