@@ -1,0 +1,319 @@
+"""``run_sweep``: fly every run of a sweep in chunks, as Dask tasks, and gather the table.
+
+The runs (``urblc.sweep.sample``) are cut into chunks of consecutive runs of one source;
+each chunk is one task, ``urblc.sweep.worker.fly_chunk``, flown through
+``urblc.runtime.batch.simulate_batch``. The tasks go to a local Dask cluster of worker
+processes (started and stopped here), to an existing scheduler (``scheduler=``), or are
+flown in this process (``workers=0``). Each chunk's rows are written as soon as they come
+back (``urblc.sweep.store``), so an interrupted sweep resumes where it stopped; a worker
+that dies has its chunk flown again elsewhere (the scheduler reschedules the tasks it
+held, and a task that fails is retried).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from urblc.atomic import atomic_write
+from urblc.errors import UrblcError
+from urblc.sweep import store
+
+if TYPE_CHECKING:
+    import pyarrow as pa
+
+    from urblc.sweep.plan import Plan
+    from urblc.sweep.sample import Run
+    from urblc.sweep.spec import SweepSpec
+    from urblc.sweep.worker import RunResult
+
+MAX_CHUNK = 100  # runs per chunk by default, at most
+CHUNKS = 20  # chunks a sweep is cut into by default (fewer if it has few runs)
+RETRIES = 2  # a task that fails (its worker alive) is tried this many times more
+CONNECT_TIMEOUT = 10.0  # [s] to reach a scheduler
+
+
+@dataclass(frozen=True)
+class Progress:
+    """How far a sweep is: what its progress line shows."""
+
+    done: int  # runs with a row (skipped ones included)
+    failed: int  # of them, not ok (diverged, invalid)
+    total: int
+    skipped: int  # runs found written by an earlier, interrupted sweep
+    elapsed: float  # [s] of wall time since the first task went out
+    chunks_done: int
+    chunks: int
+
+    @property
+    def rate(self) -> float:
+        """Runs flown per second of wall time (the skipped ones not counted)."""
+        return (self.done - self.skipped) / self.elapsed if self.elapsed > 0 else 0.0
+
+
+def default_chunk_size(runs: int) -> int:
+    """Runs per chunk when none is given: about CHUNKS chunks, at most MAX_CHUNK runs each.
+
+    It depends on the sweep alone (not on the workers), so that a sweep resumed with
+    other workers finds its chunks again.
+    """
+    return max(1, min(MAX_CHUNK, math.ceil(runs / CHUNKS)))
+
+
+def chunks(runs: list[Run], size: int) -> list[tuple[Run, ...]]:
+    """Consecutive runs, ``size`` at most, never two sources in one chunk."""
+    out: list[tuple[Run, ...]] = []
+    current: list[Run] = []
+    for run in runs:
+        if current and (len(current) == size or current[0].source != run.source):
+            out.append(tuple(current))
+            current = []
+        current.append(run)
+    if current:
+        out.append(tuple(current))
+    return out
+
+
+def _trajectory_path(folder: Path, index: int, total: int) -> Path:
+    return folder / f"run_{index:0{len(str(max(total - 1, 0)))}d}.csv"
+
+
+def _load(sweep: str | Path | SweepSpec) -> SweepSpec:
+    from urblc.sweep.spec import SweepSpec, load_sweep
+
+    return sweep if isinstance(sweep, SweepSpec) else load_sweep(Path(sweep))
+
+
+def _check_workers(workers: int | None, scheduler: str | None) -> None:
+    if workers is not None and scheduler is not None:
+        raise UrblcError("give either workers (a local cluster) or a scheduler, not both")
+    if workers is not None and not 0 <= workers <= 1024:
+        raise UrblcError(f"workers must be 0 (this process) to 1024, got {workers}")
+
+
+def run_sweep(
+    sweep: str | Path | SweepSpec,
+    output: str | Path | None = None,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    resume: bool = False,
+    chunk_size: int | None = None,
+    keep_trajectories: str | Path | None = None,
+    progress: Callable[[Progress], None] | None = None,
+) -> pa.Table:
+    """Fly a sweep file; its results as a ``pyarrow.Table`` (``.to_pandas()`` if you like).
+
+    ``output``: write the table there (Parquet; CSV if it ends in ``.csv``), chunk by chunk
+    through ``<output>.parts/`` while the sweep runs; None: keep it in memory only.
+    ``workers``: worker processes of the local Dask cluster (default: one per core; 0: fly
+    in this process, no cluster); ``scheduler``: the address of a running Dask scheduler
+    (``tcp://host:port``) instead. ``resume``: keep the chunks an interrupted sweep wrote to
+    ``<output>.parts/``. ``chunk_size``: runs per task (default ``default_chunk_size``).
+    ``keep_trajectories``: a folder for each run's CSV (``run_<index>.csv``).
+    ``progress``: called after every chunk.
+    """
+    from urblc.sweep.plan import plan_sweep
+
+    _check_workers(workers, scheduler)
+    if chunk_size is not None and not 1 <= chunk_size <= 10**6:
+        raise UrblcError(f"chunk size must be 1 to 1000000 runs, got {chunk_size}")
+    if resume and output is None:
+        raise UrblcError("resume needs the output file of the interrupted sweep")
+    out = Path(output) if output is not None else None
+    folder = Path(keep_trajectories) if keep_trajectories is not None else None
+    if out is not None and not out.parent.is_dir():
+        raise UrblcError(f"{out}: folder {out.parent} does not exist")
+    plan = plan_sweep(_load(sweep))
+    if out is not None and resume and folder is None and store.finished(out, plan):
+        table = store.read_results(out)
+        if progress is not None:
+            n = len(table)
+            progress(Progress(n, _failed(table), n, n, 0.0, 0, 0))
+        return table
+    if out is not None and store.parts_dir(out).exists() and not resume:
+        raise UrblcError(
+            f"{store.parts_dir(out)} holds the chunks of an interrupted sweep: resume it "
+            "(--resume), or remove that folder to start over"
+        )
+    if folder is not None:
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError as err:
+            raise UrblcError(f"{folder}: cannot make the folder ({err.strerror})") from None
+    size = chunk_size or default_chunk_size(len(plan.runs))
+    todo = chunks(plan.runs, size)
+    return _Sweep(plan, out, folder, progress).fly(todo, workers, scheduler)
+
+
+def _failed(table: pa.Table) -> int:
+    return sum(1 for s in table.column("status").to_pylist() if s != "ok")
+
+
+class _Sweep:
+    """One sweep's chunks: which are written, which are flying, the progress."""
+
+    def __init__(self, plan: Plan, output: Path | None, folder: Path | None,
+                 progress: Callable[[Progress], None] | None) -> None:  # fmt: skip
+        self.plan, self.output, self.folder, self.report = plan, output, folder, progress
+        self.tables: dict[str, pa.Table] = {}  # chunk key -> rows (when kept in memory)
+        self.done = self.failed = self.skipped = self.chunks_done = 0
+        self.started = time.perf_counter()
+
+    def _written(self, key: str, runs: tuple[Run, ...]) -> bool:
+        """A chunk an earlier sweep wrote (with its trajectories, if they are asked for)."""
+        if self.output is None:
+            return False
+        table = store.read_part(self.output, key)
+        if table is None or len(table) != len(runs):
+            return False
+        if self.folder is not None:
+            total = len(self.plan.runs)
+            if not all(_trajectory_path(self.folder, r.index, total).is_file() for r in runs):
+                return False
+        self._count(table, skipped=True)
+        return True
+
+    def _count(self, table: pa.Table, skipped: bool = False) -> None:
+        self.done += len(table)
+        self.failed += _failed(table)
+        self.skipped += len(table) if skipped else 0
+        self.chunks_done += 1
+
+    def _tell(self, chunks: int) -> None:
+        if self.report is not None:
+            elapsed = time.perf_counter() - self.started
+            self.report(Progress(self.done, self.failed, len(self.plan.runs), self.skipped,
+                                 elapsed, self.chunks_done, chunks))  # fmt: skip
+
+    def keep(self, key: str, runs: tuple[Run, ...], results: list[RunResult]) -> None:
+        """A chunk is back: its trajectories, then its rows (so a part implies its files)."""
+        if self.folder is not None:
+            total = len(self.plan.runs)
+            for result in results:
+                if result.csv is not None:
+                    with atomic_write(_trajectory_path(self.folder, result.index, total),
+                                      "wb") as stream:  # fmt: skip
+                        stream.write(result.csv)
+        table = store.chunk_table(self.plan, runs, results)
+        if self.output is not None:
+            store.write_part(self.output, key, table)
+        else:
+            self.tables[key] = table
+        self._count(table)
+
+    def fly(self, todo: list[tuple[Run, ...]], workers: int | None,
+            scheduler: str | None) -> pa.Table:  # fmt: skip
+        """Fly the chunks not yet written, then join all of them."""
+        keys = [self.plan.chunk_key(runs) for runs in todo]
+        if self.output is not None:
+            store.parts_dir(self.output).mkdir(exist_ok=True)
+        pending = [(k, r) for k, r in zip(keys, todo, strict=True) if not self._written(k, r)]
+        self.started = time.perf_counter()
+        self._tell(len(todo))
+        trajectories = self.folder is not None
+        if pending and workers == 0:
+            from urblc.sweep.worker import fly_chunk
+
+            for key, runs in pending:
+                self.keep(key, runs, fly_chunk(self.plan.job(runs, trajectories)))
+                self._tell(len(todo))
+        elif pending:
+            with _client(workers, scheduler, len(pending)) as client:
+                for key, runs, results in _dask(client, self.plan, pending, trajectories):
+                    self.keep(key, runs, results)
+                    self._tell(len(todo))
+        if self.output is None:
+            import pyarrow as pa
+
+            return pa.concat_tables([self.tables[k] for k in keys]).sort_by("run")
+        return store.join(self.plan, self.output, keys)
+
+
+Chunk = tuple[str, tuple["Run", ...]]  # a chunk's content key and its runs
+
+
+def _dask(
+    client: Any, plan: Plan, pending: list[Chunk], trajectories: bool
+) -> Iterator[tuple[str, tuple[Run, ...], list[RunResult]]]:
+    """Submit each chunk as a task; yield them as they finish (any order)."""
+    from distributed import as_completed
+
+    from urblc.sweep.worker import fly_chunk
+
+    futures, chunk = [], {}
+    for key, runs in pending:
+        future = client.submit(fly_chunk, plan.job(runs, trajectories),
+                               key=f"urblc-sweep-{key}", retries=RETRIES)  # fmt: skip
+        futures.append(future)
+        chunk[future.key] = (key, runs)
+    try:
+        for future in as_completed(futures):
+            key, runs = chunk[future.key]
+            try:
+                results = future.result()
+            except UrblcError as err:
+                raise UrblcError(_chunk_failed(runs, str(err))) from None
+            except Exception as err:  # a bug, or a chunk whose workers kept dying
+                raise UrblcError(_chunk_failed(runs, f"{type(err).__name__}: {err}")) from None
+            del chunk[future.key]
+            future.release()  # its results are written: the workers may forget them
+            yield key, runs, results
+    finally:
+        left = [f for f in futures if f.key in chunk]
+        if left:
+            client.cancel(left, force=True)
+
+
+def _chunk_failed(runs: tuple[Run, ...], detail: str) -> str:
+    text = " ".join(detail.split())
+    return (
+        f"the chunk of runs {runs[0].index}-{runs[-1].index} failed: {text}; the chunks "
+        "written so far are kept (resume the sweep to go on)"
+    )
+
+
+class _client:
+    """A Dask client: of a local cluster of worker processes, or of a running scheduler."""
+
+    def __init__(self, workers: int | None, scheduler: str | None, tasks: int) -> None:
+        self.workers = workers if workers is not None else (os.cpu_count() or 1)
+        self.workers = max(1, min(self.workers, tasks))
+        self.scheduler = scheduler
+        self.cluster: Any = None
+        self.client: Any = None
+
+    def __enter__(self) -> Any:
+        import logging
+
+        from distributed import Client, LocalCluster
+
+        if self.scheduler is not None:
+            try:
+                self.client = Client(self.scheduler, timeout=CONNECT_TIMEOUT)
+            except (OSError, ValueError, TypeError) as err:
+                raise UrblcError(
+                    f"cannot reach the Dask scheduler at {self.scheduler} ({err})"
+                ) from None
+            return self.client
+        self.cluster = LocalCluster(
+            n_workers=self.workers,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+        )
+        self.client = Client(self.cluster)
+        return self.client
+
+    def __exit__(self, *exc: object) -> None:
+        if self.client is not None:
+            self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()

@@ -1,0 +1,173 @@
+"""The results on disk: one Parquet part per chunk, joined into one table at the end.
+
+While a sweep runs, each chunk's rows go to ``<output>.parts/<key>.parquet`` (written to
+a temp file and renamed: a part is whole or absent), ``key`` the chunk's content key
+(``Plan.chunk_key``: the sweep's digest, its runs and their values). ``--resume`` skips
+the chunks whose part is there. At the end the parts are read, sorted by run and written
+as one Parquet (or CSV) file, again through a temp file, and the parts folder removed.
+
+The table is the same bytes whatever the workers or chunks: its rows depend only on the
+sweep file and its seed, its types are fixed by the plan (``schema``), and it is written
+in one piece with fixed writer options.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from urblc.atomic import atomic_write
+from urblc.errors import UrblcError
+
+if TYPE_CHECKING:
+    import pyarrow as pa
+
+    from urblc.sweep.plan import Plan
+    from urblc.sweep.sample import Run
+    from urblc.sweep.worker import RunResult
+
+META_KEY = b"urblc.sweep"
+
+
+def schema(plan: Plan) -> pa.Schema:
+    """The results' columns: run, source, parameters, metrics, status, message."""
+    import pyarrow as pa
+
+    kinds = {"number": pa.float64(), "vector": pa.float64(), "string": pa.string(),
+             "bool": pa.bool_()}  # fmt: skip
+    fields = [pa.field("run", pa.int64(), nullable=False), pa.field("source", pa.string())]
+    for p in plan.spec.parameters:
+        fields += [pa.field(name, kinds[p.kind]) for name in p.columns]
+    for m in plan.spec.metrics:
+        fields.append(pa.field(m.name, pa.bool_() if m.boolean else pa.float64()))
+    fields += [pa.field("status", pa.string()), pa.field("message", pa.string())]
+    meta = {
+        "format": 1,
+        "sweep": plan.digest,
+        "runs": len(plan.runs),
+        "parameters": [name for p in plan.spec.parameters for name in p.columns],
+        "metrics": [m.name for m in plan.spec.metrics],
+    }
+    return pa.schema(fields, metadata={META_KEY: json.dumps(meta, sort_keys=True).encode()})
+
+
+def chunk_table(plan: Plan, runs: tuple[Run, ...], results: list[RunResult]) -> pa.Table:
+    """The rows of one chunk."""
+    import pyarrow as pa
+
+    columns: dict[str, list[Any]] = {f.name: [] for f in schema(plan)}
+    params = plan.spec.parameters
+    for run, result in zip(runs, results, strict=True):
+        assert run.index == result.index
+        columns["run"].append(run.index)
+        columns["source"].append(plan.sources[run.source].name)
+        for p, value in zip(params, run.values, strict=True):
+            parts = value if p.kind == "vector" else (value,)
+            for name, part in zip(p.columns, parts or [None] * p.width, strict=True):
+                columns[name].append(part)
+        for m, v in zip(plan.spec.metrics, result.metrics, strict=True):
+            columns[m.name].append(v)
+        columns["status"].append(result.status)
+        columns["message"].append(result.message)
+    return pa.table(columns, schema=schema(plan))
+
+
+def parts_dir(output: Path) -> Path:
+    """Where the chunks of ``output`` are kept until they are joined."""
+    return output.with_name(output.name + ".parts")
+
+
+def part_path(output: Path, key: str) -> Path:
+    """The part file of the chunk with content key ``key``."""
+    return parts_dir(output) / f"{key}.parquet"
+
+
+def _write_parquet(table: pa.Table, path: Path) -> None:
+    import pyarrow.parquet as pq
+
+    with atomic_write(path, "wb") as stream:
+        pq.write_table(table, stream, compression="zstd", write_statistics=False)
+
+
+def write_part(output: Path, key: str, table: pa.Table) -> None:
+    """One chunk's rows, whole or not at all."""
+    _write_parquet(table, part_path(output, key))
+
+
+def read_part(output: Path, key: str) -> pa.Table | None:
+    """A chunk's rows if its part is there and readable (else None: fly it again)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    path = part_path(output, key)
+    if not path.is_file():
+        return None
+    try:
+        return pq.read_table(path)
+    except (OSError, pa.ArrowException):
+        return None
+
+
+def finished(output: Path, plan: Plan) -> bool:
+    """Whether ``output`` already holds this sweep's results (a resumed, finished sweep)."""
+    if output.suffix.lower() == ".csv" or not output.is_file():
+        return False
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    try:
+        found = pq.read_schema(output)
+    except (OSError, pa.ArrowException):
+        return False
+    return found.equals(schema(plan), check_metadata=True)
+
+
+def join(plan: Plan, output: Path, keys: list[str]) -> pa.Table:
+    """Read the parts of ``keys``, sort by run, write ``output`` at once; drop the parts."""
+    import pyarrow as pa
+
+    tables = []
+    for key in keys:
+        table = read_part(output, key)
+        if table is None:
+            raise UrblcError(f"{part_path(output, key)}: a chunk's results went missing")
+        tables.append(table.cast(schema(plan)))
+    table = pa.concat_tables(tables).sort_by("run").combine_chunks()
+    if len(table) != len(plan.runs):
+        raise UrblcError(f"{output}: {len(table)} rows for {len(plan.runs)} runs")
+    write_table(table, output)
+    shutil.rmtree(parts_dir(output), ignore_errors=True)
+    return table
+
+
+def write_table(table: pa.Table, output: Path) -> None:
+    """The results as Parquet, or CSV if ``output`` ends in ``.csv``."""
+    if output.suffix.lower() == ".csv":
+        import pyarrow.csv as pcsv
+
+        with atomic_write(output, "wb") as stream:
+            pcsv.write_csv(table.replace_schema_metadata(None), stream)
+    else:
+        _write_parquet(table, output)
+
+
+def read_results(path: Path | str) -> pa.Table:
+    """A results table written by a sweep (Parquet, or CSV)."""
+    import pyarrow as pa
+
+    path = Path(path)
+    if not path.is_file():
+        raise UrblcError(f"{path}: results file not found")
+    try:
+        if path.suffix.lower() == ".csv":
+            import pyarrow.csv as pcsv
+
+            return pcsv.read_csv(path)
+        import pyarrow.parquet as pq
+
+        return pq.read_table(path)
+    except (OSError, pa.ArrowException) as err:
+        detail = " ".join(str(err).split())
+        raise UrblcError(f"{path}: not a sweep's results table ({detail})") from None
