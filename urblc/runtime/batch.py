@@ -8,15 +8,19 @@ its rows from then on NaN; it never stops the others.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 
 from urblc.compile.vehicle import CompiledVehicle
 from urblc.errors import SimulationError, UrblcError
+from urblc.models.propeller import kernels
 from urblc.runtime.commands import CommandSource
-from urblc.runtime.simulate import Timing, Trajectory, plan, simulate
+from urblc.runtime.dynamics import System
+from urblc.runtime.simulate import Plan, Timing, Trajectory, plan, simulate
 
 
 @dataclass(frozen=True)
@@ -64,13 +68,16 @@ def simulate_batch(
     positions: np.ndarray | None = None,
     rpys: np.ndarray | None = None,
     workers: int | None = None,
+    engine: str | None = None,
 ) -> BatchResult:
     """Fly N runs for ``duration`` seconds; N is the length of the sequences given.
 
     ``vehicles`` and ``sources`` are one for all runs or one per run; ``positions`` and
     ``rpys`` (N × 3, [m] and [rad]) start each run elsewhere than its vehicle's initial
     pose. Every run shares ``timing`` (default: the first vehicle's). ``workers``: threads
-    stepping runs in parallel (None: every core).
+    stepping runs in parallel (None: every core). ``engine``: "compiled" (numba: runs
+    stepped in parallel threads), "numpy" (one after the other), None: compiled where
+    every vehicle can fly it (``urblc.runtime.simulate.make_integrator``).
     """
     vehicle_list = _per_run("vehicles", vehicles, None)
     count = len(vehicle_list) if vehicle_list is not None else None
@@ -97,15 +104,155 @@ def simulate_batch(
     first: CompiledVehicle = runs[0]  # type: ignore[assignment]
     timing = timing or Timing.for_vehicle(first)
     cut = plan(duration, timing)
-    times = np.array([cut.row_period(r) for r in range(cut.rows)], dtype=float) * cut.period
+    if len({len(v.thruster_names) for v in runs}) != 1:  # type: ignore[union-attr]
+        raise UrblcError("simulate_batch: the vehicles of one batch must have as many thrusters")
+    if workers is not None and not (isinstance(workers, int) and workers >= 1):
+        raise UrblcError(f"simulate_batch: workers must be a positive integer, got {workers!r}")
+    if engine not in (None, "compiled", "numpy"):
+        raise UrblcError(f"simulate_batch: engine must be compiled or numpy, got {engine!r}")
+    kits = None if engine == "numpy" else _kits(runs, timing, engine == "compiled")
+    if kits is not None:
+        return _compiled(runs, feeds, cut, timing, kits, positions, rpys, workers)
+    return _one_by_one(runs, feeds, duration, cut, timing, positions, rpys)
+
+
+def _times(cut: Plan) -> np.ndarray:
+    """The rows' times [s], as ``simulate`` has them."""
+    return np.minimum(np.arange(cut.rows) * cut.per_output, cut.periods) * cut.period
+
+
+def _kits(runs, timing: Timing, required: bool):
+    """Each run's system and compiled stepper (shared by the runs of one vehicle).
+
+    None where numba is missing or a vehicle's models have no compiled kernels (unless
+    ``required``: then an error says so).
+    """
+    from urblc.runtime.compiled import build
+
+    if not (build.wanted() or required):
+        return None
+    if not build.numba_available():
+        if required:
+            raise UrblcError("simulate_batch: the compiled engine needs numba (pip install numba)")
+        return None
+    made: dict[int, tuple] = {}
+    kits = []
+    for vehicle in runs:
+        if id(vehicle) not in made:
+            system = System(vehicle)
+            kit = build.kit(system, timing.tolerance or 1.0)
+            if kit is None:
+                if required:
+                    raise UrblcError(
+                        f"simulate_batch: vehicle {vehicle.name} has a force model without "
+                        "compiled kernels; the compiled engine cannot fly it"
+                    )
+                return None
+            made[id(vehicle)] = (system, kit)
+        kits.append(made[id(vehicle)])
+    return kits
+
+
+def _intervals(system: System, source, cut: Plan):
+    """The run's intervals as ``fly`` cuts them.
+
+    Their start periods (and the end), commands, the lag's voltage targets and the water's
+    flow (world) in each.
+    """
+    period, periods = cut.period, cut.periods
+    starts, commands, flows = [], [], []
+    k = 0
+    while k < periods:
+        commands.append(np.array(source.command(k * period), dtype=float))
+        system.set_time(k * period)
+        flows.append(system.flow.copy())
+        starts.append(k)
+        end = k + 1
+        if not system.time_varying:
+            end = max(min(periods, source.held_until(k, period)), k + 1)
+        k = end
+    starts.append(periods)
+    system.set_time(0.0)
+    u = np.array(commands)
+    targets = np.ascontiguousarray(kernels.target(system.prop, u), dtype=float)
+    return np.array(starts, dtype=np.int64), u, targets, np.array(flows, dtype=float)
+
+
+def _compiled(runs, feeds, cut: Plan, timing: Timing, kits, positions, rpys, workers):
+    """Every run through the compiled ``fly_run``, in parallel threads (numba frees the GIL)."""
+    count = len(runs)
+    system0 = kits[0][0]
+    nq, ny, n = system0.nq, system0.ny, system0.n
+    qs = np.zeros((count, cut.rows, nq))
+    ys = np.zeros((count, cut.rows, ny))
+    us = np.zeros((count, cut.rows, n))
+    ctrls = np.zeros((count, 8))
+    codes = np.zeros(count, dtype=np.int64)
+    periods_of_rows = np.minimum(np.arange(cut.rows) * cut.per_output, cut.periods - 1)
+    adaptive = timing.tolerance > 0
+    from urblc.runtime.compiled.build import first_step
+
+    h0 = first_step(timing.step, adaptive)
+    shared: dict[tuple[int, int], tuple] = {}
+    jobs = []
+    for i in range(count):
+        system, kit = kits[i]
+        key = (id(system), id(feeds[i]))
+        if key not in shared:
+            shared[key] = _intervals(system, feeds[i], cut)
+        starts, commands, targets, flows = shared[key]
+        index = np.searchsorted(starts[:-1], periods_of_rows, side="right") - 1
+        us[i] = commands[index]
+        vehicle = runs[i]
+        q, y = system.initial_state(
+            vehicle.run.initial_position if positions is None else np.asarray(positions[i]),
+            vehicle.run.initial_rpy if rpys is None else np.asarray(rpys[i]),
+        )
+        ctrls[i] = [h0, timing.step, float(adaptive), 0, 0, np.nan, 0, 0]
+        has_flow = bool(np.any(flows != 0.0))
+        jobs.append((kit, q, y, starts, targets, flows, has_flow))
+
+    def fly_one(i: int) -> None:
+        kit, q, y, starts, targets, flows, has_flow = jobs[i]
+        codes[i] = kit.module.fly_run(
+            kit.problem, kit.models, q, y, starts, targets, flows, has_flow, ctrls[i],
+            cut.per_output, cut.periods, cut.period, qs[i], ys[i],
+        )  # fmt: skip
+
+    threads = min(count, workers or os.cpu_count() or 1)
+    if threads > 1:
+        with ThreadPoolExecutor(threads) as pool:
+            list(pool.map(fly_one, range(count)))
+    else:
+        for i in range(count):
+            fly_one(i)
+    diverged = codes != 0
+    return BatchResult(
+        time=_times(cut),
+        q=qs,
+        y=ys,
+        command=us,
+        status=np.where(diverged, "diverged", "ok"),
+        diverged_at=np.where(diverged, ctrls[:, 5], np.nan),
+        steps=ctrls[:, 3].astype(np.int64),
+        vehicles=tuple(runs),
+    )
+
+
+def _one_by_one(runs, feeds, duration: float, cut: Plan, timing: Timing, positions, rpys):
+    """Every run through ``simulate`` with the numpy engine, one after the other."""
+    count = len(runs)
+    times = _times(cut)
     qs, ys, us, status, when, steps = [], [], [], [], [], []
     for i in range(count):
-        vehicle: CompiledVehicle = runs[i]  # type: ignore[assignment]
+        vehicle: CompiledVehicle = runs[i]
         n = len(vehicle.thruster_names)
         position = None if positions is None else np.asarray(positions[i], dtype=float)
         rpy = None if rpys is None else np.asarray(rpys[i], dtype=float)
         try:
-            traj = simulate(vehicle, feeds[i], duration, timing, position=position, rpy=rpy)
+            traj = simulate(
+                vehicle, feeds[i], duration, timing, position=position, rpy=rpy, engine="numpy"
+            )
         except SimulationError as err:
             nq, ny = 7 + n, 6 + 3 * n
             qs.append(np.full((cut.rows, nq), np.nan))
@@ -121,9 +268,6 @@ def simulate_batch(
         status.append("ok")
         when.append(np.nan)
         steps.append(traj.steps)
-    shapes = {q.shape for q in qs}
-    if len(shapes) != 1:
-        raise UrblcError("simulate_batch: the vehicles of one batch must have as many thrusters")
     return BatchResult(
         time=times,
         q=np.stack(qs),
@@ -132,5 +276,5 @@ def simulate_batch(
         status=np.array(status),
         diverged_at=np.array(when, dtype=float),
         steps=np.array(steps, dtype=np.int64),
-        vehicles=tuple(runs),  # type: ignore[arg-type]
+        vehicles=tuple(runs),
     )

@@ -217,6 +217,36 @@ class _Integrator:
         return q, y
 
 
+ENGINES = ("compiled", "numpy")
+
+
+def make_integrator(system: System, timing: Timing, cut: Plan, engine: str | None = None):
+    """The compiled integrator (``urblc.runtime.compiled``) where it can fly this system.
+
+    Else the numpy one. ``engine`` "numpy" or "compiled" asks for one (None: the best
+    available, unless the environment's URBLC_ENGINE says "numpy").
+    """
+    if engine is not None and engine not in ENGINES:
+        raise SimulationError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+    if engine != "numpy":
+        from urblc.runtime.compiled import build
+
+        if engine == "compiled" or build.wanted():
+            if not build.numba_available():
+                raise SimulationError("the compiled engine needs numba (pip install numba)")
+            kit = build.kit(system, timing.tolerance or 1.0)
+            if kit is not None:
+                from urblc.runtime.compiled.integrator import CompiledIntegrator
+
+                return CompiledIntegrator(system, timing, cut, kit)
+            if engine == "compiled":
+                raise SimulationError(
+                    "the compiled engine cannot fly this vehicle: one of its force models "
+                    "has no compiled kernels (ForceModel.compiled)"
+                )
+    return _Integrator(system, timing)
+
+
 _PACE_SLICE = 0.05  # [s] a paced run that may be stopped sleeps at most this long at once
 
 RowSink = Callable[[float, np.ndarray, np.ndarray, np.ndarray], None]
@@ -246,12 +276,15 @@ def fly(
     *,
     sink: RowSink,
     stop: Callable[[], bool] | None = None,
+    engine: str | None = None,
 ) -> Flight:
     """Fly ``vehicle`` as ``simulate`` does, giving each row to ``sink`` as soon as it is final.
 
     Memory does not grow with ``duration``. ``stop``: asked before every integrator step
     and while pacing; when it answers true, the run ends there (the rows flown so far have
-    all reached the sink) and ``Flight.stopped_at`` says when.
+    all reached the sink) and ``Flight.stopped_at`` says when (the compiled engine asks
+    it every ``urblc.runtime.compiled.integrator.STRIDE`` steps). ``engine``: see
+    ``make_integrator``.
     """
     timing = timing or Timing.for_vehicle(vehicle)
     cut = plan(duration, timing)
@@ -268,7 +301,7 @@ def fly(
     def row_time(r: int) -> float:
         return cut.row_period(r) * period
 
-    integrator = _Integrator(system, timing)
+    integrator = make_integrator(system, timing, cut, engine)
     held = getattr(source, "held_until", None)
     observe = getattr(source, "observe", None)
     wall_start = time.monotonic()
@@ -343,6 +376,7 @@ def simulate(
     position: np.ndarray | None = None,
     rpy: np.ndarray | None = None,
     realtime: float | None = None,
+    engine: str | None = None,
 ) -> Trajectory:
     """Fly ``vehicle`` for ``duration`` seconds from rest at its initial pose.
 
@@ -371,5 +405,7 @@ def simulate(
         qs[row], ys[row], us[row] = q, y, u
         row += 1
 
-    flight = fly(vehicle, source, duration, timing, system, position, rpy, realtime, sink=keep)
+    flight = fly(
+        vehicle, source, duration, timing, system, position, rpy, realtime, sink=keep, engine=engine
+    )
     return Trajectory(times, qs, ys, us, flight.steps)

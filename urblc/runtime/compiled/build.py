@@ -1,0 +1,253 @@
+"""Compiling the stepper for a vehicle, and keeping its machine code on disk.
+
+The vehicle's constants become a ``Problem``; its force models' kernels are joined into a
+copy of ``core.py``.
+
+numba compiles a function the first time it is called with a new layout of arguments
+and, with ``cache=True``, keeps the machine code in a ``__pycache__`` folder next to the
+source file, so that only the first run after an install (or after urblc changes) pays
+for compiling. A vehicle whose models have nonlinear kernels flies a copy of ``core.py``
+with those kernels' calls written in (``_source``), saved in urblc's cache folder under a
+name made of its content's hash: the same set of models finds the same file, and its
+machine code, in every later process.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import math
+import os
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+from urblc.errors import UrblcError
+
+BEGIN = "# --- force models: begin (replaced per set of models) ---"
+END = "# --- force models: end ---"
+ENGINE_VARIABLE = "URBLC_ENGINE"  # "numpy" forces the reference path
+
+
+def numba_available() -> bool:
+    """Whether numba can be imported (without importing it)."""
+    return importlib.util.find_spec("numba") is not None
+
+
+def wanted() -> bool:
+    """Whether runs should use the compiled stepper: numba present and not switched off."""
+    return os.environ.get(ENGINE_VARIABLE, "").lower() != "numpy" and numba_available()
+
+
+def cache_folder() -> Path:
+    """The cache folder: $URBLC_CACHE_DIR, else $XDG_CACHE_HOME/urblc, ~/.cache/urblc."""
+    given = os.environ.get("URBLC_CACHE_DIR")
+    if given:
+        return Path(given)
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "urblc"
+
+
+def kernel_models(models) -> list[Any] | None:
+    """The compiled models with nonlinear kernels, in registry order.
+
+    None if one of them has no compiled kernels (its vehicle then flies the numpy path).
+    """
+    chosen = []
+    for m in models:
+        if m.model.wrench is None and m.model.jacobian is None:
+            continue
+        if getattr(m.model, "compiled", None) is None:
+            return None
+        chosen.append(m)
+    return chosen
+
+
+def _source(chosen) -> str:
+    """core.py with its models block calling the kernels of ``chosen``."""
+    core = Path(__file__).with_name("core.py").read_text(encoding="utf-8")
+    head, rest = core.split(BEGIN, 1)
+    _, tail = rest.split(END, 1)
+    lines = [BEGIN, f"MODEL_NAMES = {tuple(m.name for m in chosen)!r}"]
+    for i, m in enumerate(chosen):
+        names = []
+        if m.model.wrench is not None:
+            names.append(f"wrench as _wrench_{i}")
+        if m.model.jacobian is not None:
+            names.append(f"jacobian as _jacobian_{i}")
+        lines.append(f"from {m.model.compiled} import {', '.join(names)}")
+    lines += [
+        "",
+        "",
+        "@njit(cache=True, nogil=True)",
+        "def model_wrenches(models, q, nu, rel, up, flow, out, tau):  # pragma: no cover",
+        '    """Add the models\' nonlinear wrenches to tau[:6], in registry order."""',
+        "    hit = False",
+    ]
+    for i, m in enumerate(chosen):
+        if m.model.wrench is not None:
+            lines += [
+                f"    if _wrench_{i}(models[{i}], q, nu, rel, up, flow, out):",
+                "        for i in range(6):",
+                "            tau[i] += out[i]",
+                "        hit = True",
+            ]
+    lines += [
+        "    return hit",
+        "",
+        "",
+        "@njit(cache=True, nogil=True)",
+        "def model_jacobians(models, q, nu, rel, up, part, acc):  # pragma: no cover",
+        '    """Add the models\' ∂wrench/∂ν to acc (6×6); False where none acts."""',
+        "    hit = False",
+    ]
+    for i in reversed(range(len(chosen))):  # the numpy path's order (System.body_jacobian_at)
+        if chosen[i].model.jacobian is not None:
+            lines += [
+                f"    if _jacobian_{i}(models[{i}], q, nu, rel, up, part):",
+                "        for i in range(6):",
+                "            for j in range(6):",
+                "                acc[i, j] += part[i, j]",
+                "        hit = True",
+            ]
+    lines += ["    return hit", "", "", END]
+    return head + "\n".join(lines) + tail
+
+
+_MODULES: dict[tuple[str, ...], ModuleType] = {}
+
+
+def stepper_module(chosen) -> ModuleType:
+    """The compiled stepper for these models (imported once per process)."""
+    key = tuple(f"{m.name}:{m.model.compiled}" for m in chosen)
+    module = _MODULES.get(key)
+    if module is not None:
+        return module
+    if not chosen:
+        from urblc.runtime.compiled import core
+
+        _MODULES[key] = core
+        return core
+    text = _source(chosen)
+    digest = hashlib.sha256(text.encode()).hexdigest()[:16]
+    folder = cache_folder() / "stepper"
+    path = folder / f"stepper_{digest}.py"
+    if not path.exists():
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            temp = path.with_suffix(f".{os.getpid()}.tmp")
+            temp.write_text(text, encoding="utf-8")
+            os.replace(temp, path)  # whole or not at all; the same text from any process
+        except OSError as err:
+            raise UrblcError(f"{folder}: cannot write the compiled stepper ({err})") from err
+    name = f"urblc_stepper_{digest}"
+    spec = importlib.util.spec_from_file_location(name, path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    _MODULES[key] = module
+    return module
+
+
+def problem(system, tolerance: float):
+    """The vehicle's constants for the compiled stepper (``core.Problem``), from ``System``."""
+    from urblc.compile.lumped import gravity_matrix
+    from urblc.runtime.compiled.core import Problem
+
+    p = system.prop
+    n = p.n
+    vehicle = system.vehicle
+    if system.lumped is not None:
+        M = system.lumped.mass_matrix
+        weight = system.lumped.gravity
+    else:  # the closed form of the lumped body: the same dynamics (urblc.compile.lumped)
+        pin = system.pin
+        M = pin.crba(system.model, system.data, pin.neutral(system.model))
+        M = np.triu(M) + np.triu(M, 1).T
+        weight = gravity_matrix(vehicle.mass, vehicle.cg, vehicle.gravity)
+    total = M.copy()
+    total[:6, :6] += system.body_mass - M[:6, :6]  # the models' added mass, if any
+    m = max((len(t.command) for t in p.params.tables if t is not None), default=1)
+    table_x = np.zeros((n, m))
+    table_f = np.zeros((n, m))
+    table_t = np.zeros((n, m))
+    table_len = np.zeros(n, dtype=np.int64)
+    for j, t in enumerate(p.params.tables):
+        if t is not None:
+            k = len(t.command)
+            table_x[j, :k], table_f[j, :k], table_t[j, :k] = t.command, t.thrust, t.torque
+            table_len[j] = k
+
+    def f(a):
+        return np.ascontiguousarray(a, dtype=float)
+
+    return Problem(
+        n=n,
+        damping=f(system.damping),
+        buoyancy=f(system.buoyancy + weight),
+        Bt=f(p.Bt),
+        G=f(p.G),
+        dir=f(p.dir),
+        k=f(p.k),
+        R=f(p.R),
+        inv_L=f(p.inv_L),
+        J=f(p.J),
+        d=f(p.d),
+        kloss=f(p.kloss),
+        kq=f(p.kq),
+        km=f(p.km),
+        kr=f(p.kr),
+        km_eta=f(p.km_eta),
+        eta_sq=f(p.eta_sq),
+        reverse=f(p.reverse),
+        symmetric=f(p.symmetric),
+        lag=f(p.lag),
+        vsup=f(p.vsup),
+        table=f(p.table),
+        table_x=table_x,
+        table_f=table_f,
+        table_t=table_t,
+        table_len=table_len,
+        flags=np.array(
+            [p.has_reverse, p.has_kq, p.has_table, p.has_symmetric, bool(system.jacobians)],
+            dtype=np.int64,
+        ),
+        momentum=f(M[:6]),
+        inverse_mass=f(np.linalg.inv(total)),
+        inverse_body_mass=f(np.linalg.inv(system.body_mass)),
+        body_jacobian=f(system.body_jacobian),
+        tol=float(tolerance),
+    )
+
+
+@dataclass(frozen=True)
+class Kit:
+    """What a compiled run of one vehicle needs: the stepper, its constants, the models."""
+
+    module: ModuleType
+    problem: Any  # core.Problem
+    models: tuple  # the prepared params of the models with kernels
+
+
+def kit(system, tolerance: float) -> Kit | None:
+    """The compiled stepper for ``system``; None where its models have no compiled kernels."""
+    chosen = kernel_models(system.models)
+    if chosen is None:
+        return None
+    from urblc.models.compiled import prepare
+
+    module = stepper_module(chosen)
+    models = tuple(prepare(m.params) for m in chosen)
+    return Kit(module, problem(system, tolerance), models)
+
+
+def first_step(step: float, adaptive: bool) -> float:
+    """The controller's first step: as ``simulate._Integrator`` starts."""
+    if not adaptive:
+        return step
+    return step / 2 ** max(0, math.ceil(math.log2(step / 1e-3)))
