@@ -1,0 +1,1 @@
+"""urblc's peers in the speed benchmark, on the shared problem (mujoco_peer, shared.yaml)."""
