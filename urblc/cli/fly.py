@@ -170,13 +170,23 @@ def _fly(compiled, source, length, timing, target, label, realtime=None, plot=Fa
     from urblc.record.csv import stream_csv
     from urblc.runtime.simulate import fly
 
+    stream = stream_csv
+    if target.suffix.lower() == ".mcap":  # a ROS 2 bag of the live node's topics
+        from urblc.record.mcap import stream_mcap
+
+        if plot or view:
+            raise UrblcError(
+                f"{target}: --plot and --view draw a CSV; write the run to a .csv for them "
+                "(an .mcap opens in Foxglove or PlotJuggler)"
+            )
+        stream = stream_mcap  # type: ignore[assignment]
     if not target.parent.exists():
         raise UrblcError(f"{target}: folder {target.parent} does not exist")
     _check_room(compiled, length, timing, target)
     stop = _Stop()
     start = time.perf_counter()
     try:
-        with stop, stream_csv(compiled, target) as writer:
+        with stop, stream(compiled, target) as writer:
             flight = fly(
                 compiled, source, length, timing, realtime=realtime, sink=writer, stop=stop
             )
@@ -437,8 +447,9 @@ def serve(
 @click.argument("bag", type=click.Path(path_type=Path))
 @click.option(
     "--topic",
-    help="Topic to replay (sensor_msgs/Joy, mavros_msgs/OverrideRCIn or "
-    "std_msgs/Float64MultiArray). Default: the only such topic.",
+    help="Topic to replay (sensor_msgs/Joy, mavros_msgs/OverrideRCIn, "
+    "std_msgs/Float64MultiArray, or mavros_msgs/RCOut: ArduSub's motor outputs, e.g. "
+    "/mavros/rc/out, through the vehicle's ardusub map). Default: the only such topic.",
 )
 @click.option("--start", type=float, default=0.0, help="Skip this much bag time first [s].")
 @click.option("--end", type=float, help="Stop at this bag time [s]. Default: the last message.")
@@ -458,7 +469,7 @@ def replay(
     plot: bool,
     view: bool,
 ) -> None:
-    """Replay a joystick or command log from a rosbag (ROS 1 .bag, ROS 2 sqlite3 or mcap).
+    """Replay a joystick, command or ArduSub motor log from a rosbag (ROS 1 .bag, ROS 2).
 
     Bag time starts at the topic's first message; commands are held between messages and
     sampled once per control period, then flown like a profile. No ROS install needed.
