@@ -247,3 +247,163 @@ def test_the_compiled_seabed_has_the_models_constants():
         seabed.SLIP,
         seabed.ENGAGE,
     )
+
+
+# --- immersion: one shape at a time ------------------------------------------------------
+def _unit(v):
+    v = np.asarray(v, dtype=float)
+    return v / np.linalg.norm(v)
+
+
+def _rotation(quat):
+    x, y, z, w = np.asarray(quat) / np.linalg.norm(quat)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def _compiled_rows(function, count, *args):
+    """(V, M) of each shape by the compiled one-shape function: (count,), (count, 3)."""
+    rows = np.array([function(*args[:-4], i, *args[-4:]) for i in range(count)]).reshape(-1, 4)
+    return rows[:, 0], rows[:, 1:]
+
+
+def _same_shapes(ref, got, size):
+    np.testing.assert_allclose(got[0], ref[0], rtol=0.0, atol=ROUND_OFF * size**3)
+    np.testing.assert_allclose(got[1], ref[1], rtol=0.0, atol=ROUND_OFF * size**4)
+
+
+centres = st.tuples(*[st.floats(-0.5, 0.5)] * 3)
+sizes = st.floats(0.0, 0.6)
+
+
+@SETTINGS
+@given(
+    attitude=quaternions,
+    water=quaternions,
+    centre=centres,
+    size=st.tuples(sizes, sizes, sizes),
+    ell=st.floats(-1.0, 1.0),
+)
+def test_box_triangles_equal_numpy(attitude, water, centre, size, ell):
+    from urblc.models import immersion
+    from urblc.models.compiled import immersion as compiled
+
+    tri = immersion.box_triangles(np.array(size), _rotation(attitude), np.array(centre))
+    up = _rotation(water)[2]
+    got = _compiled_rows(compiled.triangle_below, len(tri), tri, *up, ell)
+    _same_shapes(immersion.triangles_below(tri, up, ell), got, 1.0 + abs(ell))
+
+
+@SETTINGS
+@given(
+    axis=st.one_of(quaternions, st.sampled_from(["up", "down", "level", "near-level"])),
+    water=quaternions,
+    centre=centres,
+    radius=sizes,
+    length=st.floats(0.0, 1.0),
+    ell=st.one_of(st.floats(-1.0, 1.0), st.sampled_from([-1e300, 1e300])),
+)
+def test_cylinders_equal_numpy(axis, water, centre, radius, length, ell):
+    from urblc.models import immersion
+    from urblc.models.compiled import immersion as compiled
+
+    up = _rotation(water)[2]
+    level = _unit(np.cross(up, [0.3, 1.0, -0.2]))
+    axes = {"up": up, "down": -up, "level": level, "near-level": _unit(level + 1e-9 * up)}
+    a = axes[axis] if isinstance(axis, str) else _rotation(axis)[:, 2]
+    c, a, size = np.array([centre]), np.array([a]), np.array([[radius, length]])
+    ref = immersion.cylinders_below(c, a, size[:, 0], size[:, 1], up, ell)
+    got = _compiled_rows(compiled.cylinder_below, 1, c, a, size, *up, ell)
+    _same_shapes(ref, got, 1.0)
+
+
+@SETTINGS
+@given(water=quaternions, centre=centres, radius=sizes, ell=st.floats(-1.0, 1.0))
+def test_spheres_equal_numpy(water, centre, radius, ell):
+    from urblc.models import immersion
+    from urblc.models.compiled import immersion as compiled
+
+    up = _rotation(water)[2]
+    c, r = np.array([centre]), np.array([radius])
+    got = _compiled_rows(compiled.sphere_below, 1, c, r, *up, ell)
+    _same_shapes(immersion.spheres_below(c, r, up, ell), got, 1.0)
+
+
+def test_the_compiled_cylinders_have_the_models_nodes():
+    from urblc.models import immersion
+    from urblc.models.compiled import immersion as compiled
+
+    assert compiled.N_GAUSS == immersion.N_GAUSS
+
+
+# --- surface -----------------------------------------------------------------------------
+def _surface_cases(bluerov2, bluerov2_urbl):
+    """The bundled shapes (boxes and cylinders) and a vehicle of each kind of shape: a box,
+    a cylinder, a sphere and a link without primitives (a cube), off the root."""
+    from urblc.models import surface
+    from urblc.models.base import LinkField
+
+    def link(name, volume, cob):
+        cob = np.array(cob, dtype=float)
+        return LinkField(name, 1.0, volume, cob, cob, np.zeros((3, 3)), 0.0)
+
+    def pose(quat, centre):
+        out = np.eye(4)
+        out[:3, :3], out[:3, 3] = _rotation(quat), centre
+        return out
+
+    links = [
+        link("box", 0.3 * 0.2 * 0.1, (0.1, 0.0, 0.05)),
+        link("tube", np.pi * 0.05**2 * 0.4, (-0.1, 0.15, -0.05)),
+        link("ball", 4 / 3 * np.pi * 0.08**3, (0.0, -0.2, 0.1)),
+        link("mesh", 0.002, (0.2, 0.1, -0.1)),
+    ]
+    shapes = {
+        "box": [("box", (0.3, 0.2, 0.1), pose((0.1, 0.2, 0.0, 1.0), (0.1, 0.0, 0.05)))],
+        "tube": [("cylinder", (0.05, 0.4), pose((0.0, 0.7, 0.0, 0.7), (-0.1, 0.15, -0.05)))],
+        "ball": [("sphere", (0.08,), pose((0, 0, 0, 1), (0.0, -0.2, 0.1)))],
+    }
+    return [
+        vehicle_params(bluerov2, "surface"),
+        vehicle_params(bluerov2_urbl, "surface"),
+        surface.surface_params(links, shapes, 1000.0, 9.81, 0.5),
+    ]
+
+
+@pytest.fixture(scope="module")
+def surface_cases(bluerov2, bluerov2_urbl):
+    return _surface_cases(bluerov2, bluerov2_urbl)
+
+
+@SETTINGS
+@given(
+    quat=quaternions,
+    # from deep under (out of reach, 0.31 m for the BlueROV2) to flying over the surface
+    under=st.one_of(st.floats(-0.5, 0.5), st.just(-5.0)),
+    twist=twists,
+    flow=flows,
+)
+def test_surface_kernel_equals_numpy(surface_cases, quat, under, twist, flow):
+    model, compiled = kernels("surface")
+    hits = set()
+    for p in surface_cases:
+        q, nu, rel, up, flow = state(quat, float(p.level) + under, twist, flow)
+        # every shape's lift fully submerged, times (1 + its lever arm): the terms' size
+        scale = float(p.full[0]) * (1.0 + float(p.reach) + abs(under))
+        hits.add(same_wrench(model, compiled, p, (q, nu, rel, up, flow), scale))
+    if under == -5.0:
+        assert hits == {False}
+
+
+def test_surface_kernel_at_the_bundled_waterline(bluerov2, surface_cases):
+    """The BlueROV2 floating level at its waterline (half its hull in the air): both True."""
+    model, compiled = kernels("surface")
+    p = surface_cases[0]
+    for height in (0.0, 0.1, 0.2):
+        q, nu, rel, up, flow = state((0, 0, 0, 1), height, (0.0,) * 6, (0.0,) * 3)
+        assert same_wrench(model, compiled, p, (q, nu, rel, up, flow), float(p.full[0]))

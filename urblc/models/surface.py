@@ -259,4 +259,5 @@ MODEL = ForceModel(
     summary=summary,
     check=check,
     wrench=wrench,
+    compiled="urblc.models.compiled.surface",
 )
