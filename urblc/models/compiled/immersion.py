@@ -36,6 +36,9 @@ def triangle_below(tri, t, ux, uy, uz, ell):
     db = bx * ux + by * uy + bz * uz
     dc = cx * ux + cy * uy + cz * uz
     below_a, below_b, below_c = da <= 0.0, db <= 0.0, dc <= 0.0
+    count = int(below_a) + int(below_b) + int(below_c)
+    if count == 0:  # all above water: nothing (as the numpy kernel's zero weights give)
+        return 0.0, 0.0, 0.0, 0.0
     full = (ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz) + az * (bx * cy - by * cx)) / 6.0
     count = int(below_a) + int(below_b) + int(below_c)
     whole = full if count >= 2 else 0.0
