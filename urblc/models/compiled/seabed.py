@@ -21,10 +21,20 @@ ENGAGE = 1e-3
 
 @numba.njit(cache=True, _nrt=False)  # type: ignore[call-overload]
 def wrench(p, q, nu, rel, up, flow, out: np.ndarray) -> bool:
-    """The bed's wrench at the root (body axes), ``nu`` over ground; False off the floor."""
-    height, level = q[2], p.level
-    if height - p.reach >= level:  # out of the floor's reach: nothing
+    """The bed's wrench at the root (body axes), ``nu`` over ground; False off the floor.
+
+    The test of reach alone, small enough to be inlined into the caller: out of the
+    floor's reach the call costs a compare.
+    """
+    if q[2] - p.reach >= p.level:  # out of the floor's reach: nothing
         return False
+    return _wrench_near(p, q[2], nu, up, out)
+
+
+@numba.njit(cache=True, _nrt=False)  # type: ignore[call-overload]
+def _wrench_near(p, height, nu, up, out: np.ndarray) -> bool:
+    """The wrench of the root at ``height`` within the floor's reach."""
+    level = p.level
     points = p.points
     k, c = p.stiffness, p.damping
     ex, ey, ez = up[0], up[1], up[2]
@@ -69,9 +79,15 @@ def jacobian(p, q, nu, rel, up, out: np.ndarray) -> bool:
     HᵀH = [[I, −[p]×], [[p]×, −[p]×²]]: the sum needs Σ s, Σ s p, Σ s p pᵀ, Σ t, Σ t (p × e)
     and Σ t (p × e)(p × e)ᵀ, twenty numbers summed in registers, written out once.
     """
-    height, level = q[2], p.level
-    if height - p.reach >= level:
+    if q[2] - p.reach >= p.level:
         return False
+    return _jacobian_near(p, q[2], nu, up, out)
+
+
+@numba.njit(cache=True, _nrt=False)  # type: ignore[call-overload]
+def _jacobian_near(p, height, nu, up, out: np.ndarray) -> bool:
+    """The Jacobian of the root at ``height`` within the floor's reach."""
+    level = p.level
     points = p.points
     k, c = p.stiffness, p.damping
     ex, ey, ez = up[0], up[1], up[2]
