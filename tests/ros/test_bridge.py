@@ -401,3 +401,13 @@ def test_threads_end_on_stop():
     relay.start()
     relay.stop()
     assert relay._threads and not any(t.is_alive() for t in relay._threads)
+
+
+def test_sim_time_is_the_state_time_to_the_nanosecond():
+    def as_pair(secs, nsecs):
+        return (secs, nsecs)
+
+    assert ros_bridge.sim_time(as_pair, 0.0) == (0, 0)
+    assert ros_bridge.sim_time(as_pair, 1.5) == (1, 500_000_000)
+    assert ros_bridge.sim_time(as_pair, 12345.000000001) == (12345, 1)
+    assert ros_bridge.sim_time(as_pair, -1e-12) == (0, 0)

@@ -70,6 +70,25 @@ with open(sys.argv[1], "w") as f:
     json.dump({"odom": odom, "tf": tf[0], "has_tf": has_tf}, f)
 """
 
+# Under the system python: collects /clock and the stamps of /odom until SIGINT.
+CLOCK_PROBE = r"""
+import json, sys, time
+import rospy
+from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock
+rospy.init_node("clock_probe", anonymous=True)
+clock, odom = [], []
+rospy.Subscriber("/clock", Clock, lambda m: clock.append([m.clock.secs, m.clock.nsecs]),
+                 queue_size=1000)
+rospy.Subscriber("/odom", Odometry, lambda m: odom.append(
+    [m.header.stamp.secs, m.header.stamp.nsecs, m.pose.pose.position.x]), queue_size=1000)
+end = time.monotonic() + 90
+while not rospy.is_shutdown() and time.monotonic() < end:
+    time.sleep(0.02)
+with open(sys.argv[1], "w") as f:
+    json.dump({"clock": clock, "odom": odom}, f)
+"""
+
 
 def free_port() -> int:
     with socket.socket() as s:
@@ -352,6 +371,46 @@ def test_bridge_relays_demand_and_publishes_odometry_for_a_fake_simulator(ros):
         assert result["tf"] >= 30
     log = ros.bridge_log.read_text()
     assert "frame is not JSON" in log and "bad state frame" in log
+
+
+def test_bridge_publishes_the_simulated_time_on_clock(ros):
+    """/clock carries each state's simulated time (here 5x the wall clock's pace), and
+    /odom is stamped with it, so nodes with /use_sim_time follow the simulation."""
+    folder = ros.folder / "clock"
+    folder.mkdir()
+    script = folder / "clock_probe.py"
+    script.write_text(CLOCK_PROBE)
+    out = folder / "clock.json"
+    probe, log = ros.start("clock-probe", [SYSTEM_PYTHON, str(script), str(out)])
+    wait_for(lambda: ros.subscribed("/clock", "/clock_probe"), 15, "the clock probe", probe, log)
+    sent = [(i * 100_000_000 + 7) for i in range(60)]  # [ns] 0.1 s of simulation a frame
+    with socket.create_connection(("127.0.0.1", ros.bridge_port), timeout=5) as sim:
+        sim.sendall(
+            b'{"urblc":1,"hello":"simulator","vehicle":"fake","thrusters":["a"],'
+            b'"control_period":0.1}\n'
+        )
+        for i, ns in enumerate(sent):
+            state = {
+                "state": ns / 1e9,
+                "position": [0.5 * i, 0.0, 0.0],
+                "orientation": [0.0, 0.0, 0.0, 1.0],
+                "linear": [0.5, 0.0, 0.0],
+                "angular": [0.0, 0.0, 0.0],
+                "thrust": [0.0],
+                "seq": None,
+            }
+            sim.sendall(json.dumps(state).encode() + b"\n")
+            time.sleep(0.02)  # 50 frames a wall second: 5 simulated seconds each second
+        time.sleep(0.5)
+    result = ros.read_probe(probe, out)
+    clock = [sec * 10**9 + nsec for sec, nsec in result["clock"]]
+    assert len(clock) >= 30, f"{len(clock)} /clock messages for {len(sent)} states"
+    assert set(clock) <= set(sent), "a /clock time that no state had"
+    assert clock == sorted(clock) and len(set(clock)) == len(clock)
+    stamps = {sec * 10**9 + nsec: x for sec, nsec, x in result["odom"]}
+    assert set(stamps) <= set(sent) and len(stamps) >= 30
+    for ns, x in stamps.items():  # each odometry is stamped with its own state's time
+        assert x == 0.5 * sent.index(ns)
 
 
 # --- urblc run --control against the bridge ---------------------------------------------------

@@ -14,15 +14,19 @@ Topics (relative names, so ``joy:=/other`` remapping and namespaces work):
 - ``thruster_commands`` (std_msgs/Float64MultiArray) -> a "thrusters" frame, clipped;
 - ``demand`` (geometry_msgs/Twist) -> a "demand" frame [linear.x, linear.y, linear.z,
   angular.x, angular.y, angular.z], each clipped to [-1, 1];
-- state frames -> ``odom`` (nav_msgs/Odometry: pose in ``~world_frame``, twist in
-  ``~child_frame`` as REP-105 says) and, when tf2_msgs is installed, ``/tf``.
+- state frames -> ``/clock`` (rosgraph_msgs/Clock: the simulated time, so nodes with
+  ``/use_sim_time`` follow the simulation, also when it runs faster than real time),
+  ``odom`` (nav_msgs/Odometry: pose in ``~world_frame``, twist in ``~child_frame`` as
+  REP-105 says) and, when tf2_msgs is installed, ``/tf``. Their stamps are the simulated
+  time; with ``~publish_clock`` false there is no ``/clock`` and they are stamped with the
+  ROS time at which the state arrived.
 
 The latest command of any kind is sent at once and re-sent at ``~resend_rate`` Hz, so a
 simulator that connects late gets it (right after its hello). Private parameters:
 ``~mode`` (``server``, the default: the model connects to us, as in the paper; or
 ``client``: we connect to ``urblc serve``), ``~host`` (127.0.0.1), ``~port`` (9092),
 ``~world_frame`` (world), ``~child_frame`` (base_link), ``~publish_tf`` (true),
-``~resend_rate`` (20 Hz).
+``~publish_clock`` (true), ``~resend_rate`` (20 Hz).
 
 The node is this file; beside it are the wire format ``protocol.py`` (which urblc's own
 link uses too), ``ros_messages.py`` (messages to frames and back) and ``ros_relay.py``
@@ -62,7 +66,8 @@ DEFAULT_PORT = 9092
 
 USAGE = """usage: /usr/bin/python3 ros_bridge.py [_mode:=server|client] [_host:=127.0.0.1]
        [_port:=9092] [_world_frame:=world] [_child_frame:=base_link]
-       [_publish_tf:=true] [_resend_rate:=20] [joy:=/other ...]   (docs/ros.md)"""
+       [_publish_tf:=true] [_publish_clock:=true] [_resend_rate:=20] [joy:=/other ...]
+       (docs/ros.md)"""
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -75,13 +80,14 @@ def main(argv: list[str] | None = None) -> int:
         import rospy
         from geometry_msgs.msg import Twist
         from nav_msgs.msg import Odometry
+        from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import Joy
         from std_msgs.msg import Float64MultiArray
     except ImportError as err:
         print(
             f"urblc ros bridge: {err}; run it with the system python (/usr/bin/python3) "
             "after `apt install ros-core python3-sensor-msgs python3-geometry-msgs "
-            "python3-nav-msgs python3-std-msgs`",
+            "python3-nav-msgs python3-std-msgs python3-rosgraph-msgs`",
             file=sys.stderr,
         )
         return 1
@@ -100,11 +106,20 @@ def main(argv: list[str] | None = None) -> int:
 
     odom_pub = rospy.Publisher("odom", Odometry, queue_size=10)
     tf_pub = _tf_publisher() if rospy.get_param("~publish_tf", True) else None
+    clock_pub = (
+        rospy.Publisher("/clock", Clock, queue_size=10)
+        if rospy.get_param("~publish_clock", True)
+        else None
+    )
 
     def on_state(state: State) -> None:
         if rospy.is_shutdown():
             return
-        stamp = rospy.Time.now()
+        if clock_pub is not None:  # the simulated time, first: stamps follow it
+            stamp = sim_time(rospy.Time, state.t)
+            clock_pub.publish(Clock(clock=stamp))
+        else:
+            stamp = rospy.Time.now()
         odom_pub.publish(odometry_msg(state, stamp, world, child))
         if tf_pub is not None:
             tf_pub.publish(tf_msg(state, stamp, world, child))
@@ -117,6 +132,12 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     _subscribe(relay, Joy, Float64MultiArray, Twist)
     return _run(relay, mode, host, port)
+
+
+def sim_time(time_class: Any, t: float) -> Any:
+    """A ROS time (``rospy.Time``) of simulated time t [s], to the nanosecond (0 if t < 0)."""
+    ns = max(round(t * 1e9), 0)
+    return time_class(ns // 1_000_000_000, ns % 1_000_000_000)
 
 
 def _tf_publisher() -> Any:
