@@ -238,6 +238,14 @@ def load_vehicle(path: Path | str) -> LoadedVehicle:
     """Read and validate a vehicle overlay."""
     path = Path(path)
     data, lines = load_yaml(path)
+    return vehicle_from_data(path, data, lines)
+
+
+def vehicle_from_data(path: Path, data: Any, lines: LineMap) -> LoadedVehicle:
+    """Validate an overlay's YAML data (``load_yaml``'s); ``data`` and ``lines`` are changed.
+
+    ``urblc.compile.variants`` validates its overridden copies of the data here.
+    """
     if not isinstance(data, dict):
         raise SpecError(path, None, "expected a mapping of vehicle keys at the top level", 1)
     defaults = data.get("defaults", {})
