@@ -52,7 +52,7 @@ def run_ros2(
     with Ros2Source(compiled, hold=hold, namespace=namespace or "") as node:
         topics = ", ".join(node.topic(t) for t in ("joy", "cmd_wrench", "thruster_commands"))
         if wait > 0:
-            click.echo(f"ros2: node {node.topic('urblc')}: waiting up to {wait:g} s for a "
+            click.echo(f"ros2: node {node.node_name}: waiting up to {wait:g} s for a "
                        f"command on {topics}", err=True)  # fmt: skip
             if not node.wait_connected(wait):
                 click.echo("ros2: no command yet: flying with the thrusters off", err=True)
@@ -64,7 +64,7 @@ def run_ros2(
             duration if duration is not None else 60.0,
             timing,
             target,
-            f"ros2 {node.namespace}",
+            f"ros2 node {node.node_name}",
             None if math.isinf(pace) else pace,
             plot,
             view,

@@ -108,6 +108,7 @@ class Ros2Source(LiveSource):
             raise
         node = self._node
         self.namespace = node.get_namespace()
+        self.node_name = node.get_fully_qualified_name()  # /ns/urblc
         qos_in = QoSProfile(  # best effort matches every publisher, reliable or not
             history=HistoryPolicy.KEEP_LAST,
             depth=rm.DEPTH,
