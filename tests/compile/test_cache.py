@@ -289,6 +289,17 @@ def test_an_edited_profile_is_read_again(cache_dir, tmp_path):
     assert cache.cached_profile(path).duration == 2.5
 
 
+def test_the_entry_of_a_deleted_profile_goes(cache_dir, tmp_path):
+    for name in ("a", "b"):
+        (tmp_path / f"{name}.yaml").write_text("segments:\n  - {duration: 1.0, demand: {}}\n")
+        cache.cached_profile(tmp_path / f"{name}.yaml")
+    assert len(list((cache_dir / "profiles").glob("*.json"))) == 2
+    (tmp_path / "a.yaml").unlink()
+    (tmp_path / "b.yaml").write_text("segments:\n  - {duration: 2.0, demand: {}}\n")
+    cache.cached_profile(tmp_path / "b.yaml")  # a miss: the store prunes
+    assert len(list((cache_dir / "profiles").glob("*.json"))) == 1
+
+
 def test_a_corrupt_profile_entry_is_read_again(cache_dir, tmp_path):
     path = tmp_path / "p.yaml"
     path.write_text("segments:\n  - duration: 1.0\n    demand: {surge: 0.5}\n")

@@ -241,6 +241,17 @@ def _prune(folder: Path) -> None:
             path.unlink(missing_ok=True)
 
 
+def _prune_profiles(folder: Path) -> None:
+    """Drop the entries of profiles that no longer exist."""
+    for path in folder.glob("*.json"):
+        try:
+            source = json.loads(path.read_text(encoding="utf-8"))["source"]
+        except (OSError, ValueError, KeyError, TypeError):
+            continue
+        if isinstance(source, str) and not os.path.exists(source):
+            path.unlink(missing_ok=True)
+
+
 def cached_vehicle(path: Path | str, use_cache: bool | None = None) -> CompiledVehicle:
     """``compile_path(path)``, loaded from the build cache when nothing changed.
 
@@ -399,6 +410,7 @@ def cached_profile(path: Path | str, use_cache: bool | None = None) -> LoadedPro
         entry = {"source": str(source), "sha256": digest, "code": code_stamp(), "spec": spec}
         try:
             _write_entry("profiles", source, entry)
+            _prune_profiles(cache_dir() / "profiles")
         except (UrblcError, OSError) as err:
             _note(err)
     return loaded
