@@ -83,7 +83,7 @@ def _source(chosen) -> str:
     lines += [
         "",
         "",
-        "@njit(cache=True, nogil=True)",
+        "@njit(cache=True, nogil=True, _nrt=False)",
         "def model_wrenches(models, q, nu, rel, up, flow, out, tau):  # pragma: no cover",
         '    """Add the models\' nonlinear wrenches to tau[:6], in registry order."""',
         "    hit = False",
@@ -100,7 +100,7 @@ def _source(chosen) -> str:
         "    return hit",
         "",
         "",
-        "@njit(cache=True, nogil=True)",
+        "@njit(cache=True, nogil=True, _nrt=False)",
         "def model_jacobians(models, q, nu, rel, up, part, acc):  # pragma: no cover",
         '    """Add the models\' ∂wrench/∂ν to acc (6×6); False where none acts."""',
         "    hit = False",
