@@ -98,7 +98,7 @@ def test_joystick_forward_flies_forward_faster_than_real_time(bluerov2, tmp_path
     assert thrust.shape == (6,) and np.all(thrust[:4] > 10.0) and np.all(np.abs(thrust[4:]) < 1)
 
 
-def test_yaw_moment_turns_left_and_ctrl_c_keeps_the_rows(tmp_path):
+def test_yaw_moment_turns_left_stale_stops_and_ctrl_c_keeps_the_rows(tmp_path):
     from geometry_msgs.msg import Vector3, Wrench
 
     domain = free_domain()
@@ -113,21 +113,27 @@ def test_yaw_moment_turns_left_and_ctrl_c_keeps_the_rows(tmp_path):
             odom = peer.heard["odom"]
             return bool(odom) and yaw_of(odom[-1][1].pose.pose.orientation) > 0.5
 
+        def thrust_off() -> bool:  # the last command has gone stale: held, then zero
+            thrusters = peer.heard["thrusters"]
+            return bool(thrusters) and max(abs(f) for f in thrusters[-1][1].data) < 0.5
+
         peer.wait_for_urblc(proc)
         assert peer.spin_until(turned, 60.0, lambda: pub.publish(wrench)), "it did not turn"
+        assert peer.spin_until(thrust_off, 30.0), "a stale command was not dropped"
         proc.send_signal(signal.SIGINT)
         assert peer.spin_until(lambda: proc.poll() is not None, 30.0), "Ctrl-C did not stop it"
         _, err = proc.communicate()
         odom = [m for _, m in peer.heard["odom"]]
     assert proc.returncode == 130, err
     assert "stopped by SIGINT" in err
+    assert "ros2: no controller command for 0.5 s: thrust set to zero" in err
     yaws = np.unwrap([yaw_of(m.pose.pose.orientation) for m in odom])
     assert yaws[-1] > 0.5 and np.all(np.diff(yaws) > -1e-6)  # left: counter-clockwise, ENU
     last = odom[-1].pose.pose
     assert math.hypot(last.position.x, last.position.y) < 0.3  # a pure moment: no travel
     run = read_run(tmp_path / "y.csv")
     assert run.interrupted is not None and run.table.shape[0] >= 2
-    assert run.table[-1, run.names.index("yaw")] > 0.4
+    assert np.unwrap(run.table[:, run.names.index("yaw")])[-1] > 0.4
 
 
 def test_bad_messages_are_counted_and_never_applied(bluerov2, tmp_path):
