@@ -377,3 +377,27 @@ def test_change_points_of_a_motor_log_are_a_change_point_source(
     source = BagSource(bluerov2, forward_bags["mcap"])
     assert isinstance(source, ChangePointSource)
     assert source.command(5.0).tolist() == pytest.approx([0.4] * 4 + [0.0, 0.0])
+
+
+def test_the_bundled_motor_log(bluerov2: CompiledVehicle) -> None:
+    """vehicles/bluerov2/logs/rcout.bag (tools/make_example_bag.py): ArduSub's outputs for
+    forward, forward turning left, a climb; the BlueROV2 does each in turn."""
+    from urblc.bundled import log_path
+
+    path = log_path("bluerov2/rcout.bag")
+    assert path is not None
+    source = BagSource(bluerov2, path)
+    assert (source.topic, source.summary, source.duration) == ("/mavros/rc/out", None, 30.0)
+    traj = simulate(bluerov2, source, source.duration)
+
+    def at(t: float) -> np.ndarray:
+        return traj.q[int(np.argmin(np.abs(traj.time - t)))]
+
+    def yaw(q: np.ndarray) -> float:
+        return float(2 * np.arctan2(q[5], q[6]))
+
+    assert at(14.0)[0] > 5.0 and abs(at(14.0)[1]) < 0.01 and abs(yaw(at(14.0))) < 1e-3
+    assert yaw(at(22.0)) > 1.0  # turned left (ArduSub's yaw demand was negative: left)
+    assert at(22.0)[1] > 1.0  # and so went left of its track
+    climb = at(26.0)[2] - at(22.0)[2]
+    assert climb > 2 * (at(22.0)[2] - at(18.0)[2])  # faster up than the trim's drift
