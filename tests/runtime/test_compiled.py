@@ -8,6 +8,8 @@ round-off (1e-9 m is a thousand times below the integrator's own tolerance).
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 import pytest
 from builders import REPO, box_inertia, single_body, with_water
@@ -112,8 +114,18 @@ def test_the_engine_is_chosen_by_argument_and_environment(bluerov2, monkeypatch)
     system = System(bluerov2)
     timing = Timing.for_vehicle(bluerov2)
     cut = plan(1.0, timing)
-    assert isinstance(make_integrator(system, timing, cut), CompiledIntegrator)
+    import urblc.runtime.simulate as simulate_module
+
+    assert isinstance(make_integrator(system, timing, cut, "compiled"), CompiledIntegrator)
     assert not isinstance(make_integrator(system, timing, cut, "numpy"), CompiledIntegrator)
+    # by default: compiled once numba is loaded (it is here), or for long runs
+    assert isinstance(make_integrator(system, timing, cut), CompiledIntegrator)
+    monkeypatch.delitem(sys.modules, "numba")
+    assert not isinstance(make_integrator(system, timing, cut), CompiledIntegrator)
+    steps = simulate_module.COMPILED_FROM_STEPS
+    long_run = plan(steps * timing.step, timing)
+    assert isinstance(make_integrator(system, timing, long_run), CompiledIntegrator)
+    monkeypatch.setitem(sys.modules, "numba", __import__("numba"))
     monkeypatch.setenv("URBLC_ENGINE", "numpy")
     assert not isinstance(make_integrator(system, timing, cut), CompiledIntegrator)
     assert isinstance(make_integrator(system, timing, cut, "compiled"), CompiledIntegrator)

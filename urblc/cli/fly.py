@@ -48,6 +48,16 @@ def _timing_options(func):
             help="Compile the overlay (and read the profile) afresh, not from the build "
             "cache ($URBLC_CACHE_DIR, else ~/.cache/urblc); the cache is left as it was.",
         ),
+        click.option(
+            "--engine",
+            type=click.Choice(["auto", "compiled", "numpy"]),
+            default="auto",
+            show_default=True,
+            expose_value=False,  # read by _fly from the click context
+            callback=lambda ctx, _, value: ctx.meta.__setitem__(_ENGINE, value),
+            help="Integrate with the compiled (numba) stepper or the numpy reference path; "
+            "auto: compiled where it pays (long runs; starting numba costs about 0.5 s).",
+        ),
     ]
     for option in reversed(options):
         func = option(func)
@@ -68,6 +78,7 @@ def _link_logging() -> None:
 
 
 _NO_CACHE = "urblc.no_cache"  # --no-cache, in the click context's meta
+_ENGINE = "urblc.engine"  # --engine, in the click context's meta
 
 
 def _vehicle_and_timing(vehicle, step, output_period, tolerance):
@@ -157,6 +168,13 @@ class _Stop:
             raise KeyboardInterrupt
 
 
+def _engine() -> str | None:
+    """--engine as ``fly`` takes it (None: choose)."""
+    ctx = click.get_current_context(silent=True)
+    engine = ctx.meta.get(_ENGINE, "auto") if ctx is not None else "auto"
+    return None if engine == "auto" else engine
+
+
 def _fly(compiled, source, length, timing, target, label, realtime=None, plot=False, view=False):
     """Fly, streaming the CSV as the rows come (then plot/view); report one line.
 
@@ -188,8 +206,9 @@ def _fly(compiled, source, length, timing, target, label, realtime=None, plot=Fa
     try:
         with stop, stream(compiled, target) as writer:
             flight = fly(
-                compiled, source, length, timing, realtime=realtime, sink=writer, stop=stop
-            )
+                compiled, source, length, timing, realtime=realtime, sink=writer, stop=stop,
+                engine=_engine(),
+            )  # fmt: skip
             writer.close(flight.stopped_at)
             stop.complete = True  # from here on a signal cannot spoil the file
     except KeyboardInterrupt:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -218,20 +219,34 @@ class _Integrator:
 
 
 ENGINES = ("compiled", "numpy")
+# Where the compiled engine pays: starting it costs about 0.5 s once per process (importing
+# numba and loading the cached machine code), a numpy step about 0.15 ms and a compiled one
+# 2 µs, so from about 3000 steps on (a run whose duration is that many largest steps: a lower
+# bound of the steps it takes), or at once when numba is already loaded (a batch, a sweep,
+# a script that flies many runs).
+COMPILED_FROM_STEPS = 3000
+
+
+def worth_compiling(timing: Timing, cut: Plan) -> bool:
+    """Whether the compiled engine is likely the faster one for a run of this plan."""
+    if "numba" in sys.modules:
+        return True
+    return cut.periods * cut.period / timing.step >= COMPILED_FROM_STEPS
 
 
 def make_integrator(system: System, timing: Timing, cut: Plan, engine: str | None = None):
-    """The compiled integrator (``urblc.runtime.compiled``) where it can fly this system.
+    """The integrator for a run: compiled (``urblc.runtime.compiled``) or numpy.
 
-    Else the numpy one. ``engine`` "numpy" or "compiled" asks for one (None: the best
-    available, unless the environment's URBLC_ENGINE says "numpy").
+    ``engine`` "numpy" or "compiled" asks for one; None takes the compiled one where it
+    can fly this system and is worth starting (``worth_compiling``), unless the
+    environment's URBLC_ENGINE says "numpy".
     """
     if engine is not None and engine not in ENGINES:
         raise SimulationError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
     if engine != "numpy":
         from urblc.runtime.compiled import build
 
-        if engine == "compiled" or build.wanted():
+        if engine == "compiled" or (build.wanted() and worth_compiling(timing, cut)):
             if not build.numba_available():
                 raise SimulationError("the compiled engine needs numba (pip install numba)")
             kit = build.kit(system, timing.tolerance or 1.0)
