@@ -13,7 +13,7 @@ import sys
 import click
 
 from urblc import __version__
-from urblc.cli import build, fly, init, output, thrusters, validate
+from urblc.cli import build, fly, init, output, sweep, thrusters, validate
 from urblc.errors import UrblcError
 
 
@@ -56,5 +56,6 @@ for _command in (
     output.plot,
     thrusters.thruster_curve,
     validate.validate,
+    sweep.sweep,
 ):
     main.add_command(_command)

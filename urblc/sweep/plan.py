@@ -60,6 +60,7 @@ class Job:
     metrics: tuple[Metric, ...]
     runs: tuple[Run, ...]
     trajectories: bool  # return each run's CSV too
+    threads: int | None = 1  # simulate_batch's threads (None: every core)
 
 
 @dataclass(frozen=True)
@@ -74,11 +75,18 @@ class Plan:
     digest: str  # of everything but the runs' values: part of every chunk's key
     vehicle: Any  # the base CompiledVehicle
 
-    def job(self, runs: tuple[Run, ...], trajectories: bool) -> Job:
-        """The job of one chunk."""
+    def job(self, runs: tuple[Run, ...], trajectories: bool, threads: int | None = 1) -> Job:
+        """The job of one chunk (``threads``: one per Dask worker; None in this process)."""
         spec = self.spec
         return Job(
-            self.base, self.sources, self.timing, spec.parameters, spec.metrics, runs, trajectories
+            self.base,
+            self.sources,
+            self.timing,
+            spec.parameters,
+            spec.metrics,
+            runs,
+            trajectories,
+            threads,
         )
 
     def chunk_key(self, runs: tuple[Run, ...]) -> str:
@@ -141,7 +149,14 @@ def _vary(spec: SweepSpec, variants: Any, overrides: dict, loc: tuple) -> Any:
     try:
         return variants.vary(overrides)
     except UrblcError as err:
-        raise spec.lines.error(loc, f"the vehicle refuses this value: {err}") from None
+        raise spec.lines.error(loc, f"the vehicle refuses this value: {refusal(err)}") from None
+
+
+def refusal(err: UrblcError) -> str:
+    """Why an override is refused, without the overlay's file name (the sweep's is given)."""
+    if isinstance(err, SpecError) and err.key:
+        return f"{err.key}: {err.message}"
+    return str(err)
 
 
 def _profile(spec: SweepSpec, vehicle: Any, name: str, i: int) -> Source:
@@ -149,8 +164,10 @@ def _profile(spec: SweepSpec, vehicle: Any, name: str, i: int) -> Source:
 
     loc = ("profile", i) if isinstance(spec.file.profile, list) else ("profile",)
     path = spec.folder / name
+    if path.suffix in (".yaml", ".yml") and not path.is_file():
+        raise spec.lines.error(loc, f"profile file {path} not found")
     try:
-        if path.suffix in (".yaml", ".yml") or path.is_file():
+        if path.is_file():
             from urblc.schema.profile import load_profile
 
             profile = load_profile(path)
@@ -198,6 +215,25 @@ def _bag(spec: SweepSpec, vehicle: Any, timing: Timing, i: int) -> Source:
         bag.end,
         bag.extend,
     )
+
+
+def _probes(p: Parameter) -> list[tuple[tuple, Any]]:
+    """Values to try a parameter with up front, and where the sweep file writes them.
+
+    Each grid or choice value, a distribution's centre (its draws may still stray out of
+    the overlay's bounds: those runs are rows marked invalid).
+    """
+    if p.grid is not None:
+        values = [((*p.loc, i), v) for i, v in enumerate(p.grid)]
+    elif p.distribution == "choice":
+        values = [((*p.loc, "values", i), v) for i, v in enumerate(p.args["values"])]
+    else:
+        a, b = (p.args[key] for key in p.args)
+        centre = {"uniform": [(x + y) / 2 for x, y in zip(a, b, strict=True)]}.get(
+            p.distribution or "", list(a)
+        )  # the mean of a normal, the median of a log-normal
+        values = [(p.loc, tuple(centre) if p.kind == "vector" else centre[0])]
+    return [(loc, list(v) if isinstance(v, tuple) else v) for loc, v in values]
 
 
 def plan_sweep(spec: SweepSpec) -> Plan:
@@ -248,12 +284,9 @@ def plan_sweep(spec: SweepSpec) -> Plan:
     check_columns(spec.metrics, names, spec.lines, [s.duration for s in sources])
     runs = expand(spec, len(sources))
     if variants is not None:
-        for p in params:  # each grid value alone, where the file writes it
-            for i, value in enumerate(p.grid or ()):
-                item = list(value) if isinstance(value, tuple) else value
-                _vary(spec, variants, {p.path: item}, (*p.loc, i))
-        if any(p.distribution is not None for p in params):
-            _vary(spec, variants, runs[0].overrides(params), ("parameters",))
+        for p in params:  # each value alone, where the file writes it
+            for loc, value in _probes(p):
+                _vary(spec, variants, {p.path: value}, loc)
     base = Base(kind, str(path), vehicle_digest(vehicle))
     digest = hashlib.sha256(
         json.dumps(

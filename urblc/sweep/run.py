@@ -215,13 +215,14 @@ class _Sweep:
             store.parts_dir(self.output).mkdir(exist_ok=True)
         pending = [(k, r) for k, r in zip(keys, todo, strict=True) if not self._written(k, r)]
         self.started = time.perf_counter()
-        self._tell(len(todo))
+        if self.skipped:
+            self._tell(len(todo))
         trajectories = self.folder is not None
         if pending and workers == 0:
             from urblc.sweep.worker import fly_chunk
 
             for key, runs in pending:
-                self.keep(key, runs, fly_chunk(self.plan.job(runs, trajectories)))
+                self.keep(key, runs, fly_chunk(self.plan.job(runs, trajectories, None)))
                 self._tell(len(todo))
         elif pending:
             with _client(workers, scheduler, len(pending)) as client:

@@ -223,7 +223,8 @@ def _distribution(path: str, spec: dict, lines: LineMap, loc: KeyPath) -> Parame
             raise lines.error((*loc, "std"), "std must be positive")
         if name == "lognormal" and not (x > 0 and y > 0):
             raise lines.error((*loc, keys[0] if x <= 0 else keys[1]), f"{name}: must be positive")
-    return Parameter(path, "vector" if vector else "number", len(a), None, name, {keys[0]: a, keys[1]: b}, loc)
+    shape: Kind = "vector" if vector else "number"
+    return Parameter(path, shape, len(a), None, name, {keys[0]: a, keys[1]: b}, loc)
 
 
 MAX_GRID = 10**6

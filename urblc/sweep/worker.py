@@ -17,7 +17,7 @@ import numpy as np
 
 from urblc.errors import UrblcError
 from urblc.sweep.metrics import compute
-from urblc.sweep.plan import Base, Job, Source
+from urblc.sweep.plan import Base, Job, Source, refusal
 
 
 @dataclass(frozen=True)
@@ -41,11 +41,11 @@ def _base(base: Base) -> Any:
     if key not in _BASES:
         from urblc.record.meta import vehicle_digest
 
+        found: Any
         if base.kind == "artifact":
             from urblc.resolve import load_any_vehicle
 
-            found = load_any_vehicle(base.path)
-            vehicle = found
+            found = vehicle = load_any_vehicle(base.path)
         else:
             from urblc.compile.variants import Variants
 
@@ -94,15 +94,17 @@ def fly_chunk(job: Job) -> list[RunResult]:
             vehicle = _vehicle(job, base, run.overrides(job.params))
             flown.append((run.index, vehicle, _source(source, vehicle, job)))
         except UrblcError as err:
-            out[run.index] = _failed(job, run.index, "invalid", str(err))
+            out[run.index] = _failed(job, run.index, "invalid", refusal(err))
     batches = [flown]
     while batches:
         batch = batches.pop()
         if not batch:
             continue
         try:
-            result = simulate_batch([b[1] for b in batch], [b[2] for b in batch],
-                                    source.duration, timing=job.timing, workers=1)  # fmt: skip
+            vehicles, sources = [b[1] for b in batch], [b[2] for b in batch]
+            result = simulate_batch(
+                vehicles, sources, source.duration, timing=job.timing, workers=job.threads
+            )
         except UrblcError as err:
             if len(batch) > 1:  # find the run at fault: each on its own
                 batches += [[b] for b in batch]

@@ -1,0 +1,132 @@
+"""The issue's sweep file as written, and physics sanity on the tables it gives.
+
+A uniform current c moves the water, and with it the vehicle: the relative motion obeys the
+same equations with and without it (drag and propellers see only the velocity relative to
+the water), except that the vehicle starts at rest over the ground, i.e. moving at −c
+through the water. So its drift is c·T less a lag that the damping removes: the lag is at
+most c·τ, τ = (m + X_u̇)/X_u the slowest (linear-drag-only) surge time constant; and the
+speed over the ground ends at the still-water speed + c, to within c·exp(−T/τ).
+BlueROV2 (bundled, Blue Robotics and Wu 2018): m = 11.04 kg, X_u̇ = 5.50 kg, X_u = 4.03 N·s/m.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from clirun import invoke
+
+from urblc.sweep.run import run_sweep
+from urblc.sweep.store import read_results
+
+ISSUE = """\
+vehicle: bluerov2            # a bundled name, a YAML or an artifact
+profile: forward             # a bundled profile name or a file
+duration: 20                 # [s]
+parameters:
+  water.current: [[-0.2, 0, 0], [0, 0, 0], [0.2, 0, 0]]   # a grid: one run per value
+metrics: [final_x, top_speed_u, max_pitch, diverged]
+"""
+MASS, ADDED, X_U = 11.04, 5.50, 4.03
+TAU = (MASS + ADDED) / X_U  # 4.1 s
+
+
+def read_csv(path: Path) -> tuple[str, np.ndarray]:
+    lines = [line for line in path.read_text().splitlines() if not line.startswith("#")]
+    return lines[0], np.array([[float(x) for x in line.split(",")] for line in lines[1:]])
+
+
+def test_the_issues_file_as_written(tmp_path):
+    (tmp_path / "sweep.yaml").write_text(ISSUE)
+    out, runs = tmp_path / "results.parquet", tmp_path / "runs"
+    # the default: a local cluster of worker processes, nothing to start
+    result = invoke("sweep", tmp_path / "sweep.yaml", "-o", out, "--keep-trajectories", runs)
+    assert result.exit_code == 0, result.output + result.stderr
+    table = read_results(out)
+    assert table.column_names == [
+        "run", "source", "water.current[0]", "water.current[1]", "water.current[2]",
+        "final_x", "top_speed_u", "max_pitch", "diverged", "status", "message",
+    ]  # fmt: skip
+    rows = table.to_pylist()
+    assert [r["water.current[0]"] for r in rows] == [-0.2, 0.0, 0.2]
+    assert [r["status"] for r in rows] == ["ok"] * 3 and not any(r["diverged"] for r in rows)
+    still = rows[1]
+    T = 20.0
+    for row in (rows[0], rows[2]):
+        c = row["water.current[0]"]
+        lag = (c * T - (row["final_x"] - still["final_x"])) / c  # [s] of current
+        assert 0 <= lag <= TAU, (c, lag)
+        speed = row["top_speed_u"] - still["top_speed_u"]  # over the ground, forward
+        assert abs(speed - c) <= abs(c) * math.exp(-T / TAU) + 1e-3, (c, speed)
+    # open loop: the pitch stays small (under 2 degrees) at half surge demand
+    assert all(0 < r["max_pitch"] < math.radians(2) for r in rows)
+    # each run's CSV is what urblc run writes: in still water, the run of the bundled vehicle
+    assert sorted(p.name for p in runs.iterdir()) == ["run_0.csv", "run_1.csv", "run_2.csv"]
+    single = tmp_path / "single.csv"
+    assert invoke("run", "--profile", "forward", "--duration", "20", "-o", single).exit_code == 0
+    (head, rows_kept), (head_single, rows_single) = read_csv(runs / "run_1.csv"), read_csv(single)
+    assert head == head_single and rows_kept.shape == rows_single.shape == (
+        201,
+        len(head_single.split(",")),
+    )
+    assert np.allclose(rows_kept, rows_single, rtol=1e-7, atol=1e-8)
+    # and the plot: each metric against the parameter that varies
+    result = invoke("sweep", "--plot", out, "-o", tmp_path / "sweep.png")
+    assert result.exit_code == 0, result.stderr
+    assert (tmp_path / "sweep.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_top_speed_grows_with_the_thrust_constant(tmp_path):
+    (tmp_path / "sweep.yaml").write_text(
+        "profile: forward\nduration: 10\n"
+        "parameters:\n  defaults.thruster.propeller.k_m: [0.02, 0.03, 0.04]\n"
+        "metrics: [top_speed_u, final_x, energy]\n"
+    )
+    out = tmp_path / "k_m.csv"
+    table = run_sweep(tmp_path / "sweep.yaml", out, workers=0)
+    speeds = table.column("top_speed_u").to_pylist()
+    assert speeds[0] < speeds[1] < speeds[2], speeds
+    # no faster than the propeller's no-load inflow, k_r · V_s / k (T200: 0.0125 m/rad,
+    # 14.8 V, 0.0241 V·s/rad): 7.7 m/s
+    assert speeds[2] < 0.0125 * 14.8 / 0.0241
+    # the CSV has the same rows as the Parquet file would
+    assert out.read_text().splitlines()[0].startswith('"run","source","defaults.thruster')
+    assert len(out.read_text().splitlines()) == 4
+
+
+def test_drawn_values_the_overlay_refuses_are_rows_marked_invalid(tmp_path):
+    # a normal drag area around 0.01 m² with std 0.02: about a third of the draws are < 0
+    (tmp_path / "sweep.yaml").write_text(
+        "profile: forward\nduration: 1\n"
+        "parameters:\n"
+        "  links.bottom_plate.drag_area: {distribution: normal, mean: 0.01, std: 0.02}\n"
+        "sampling: {samples: 12, seed: 3}\n"
+        "metrics: [final_x, diverged]\n"
+    )
+    result = invoke("sweep", tmp_path / "sweep.yaml", "-o", tmp_path / "r.parquet",
+                    "--workers", "0")  # fmt: skip
+    assert result.exit_code == 0, result.stderr
+    rows = read_results(tmp_path / "r.parquet").to_pylist()
+    bad = [r for r in rows if r["links.bottom_plate.drag_area"] < 0]
+    good = [r for r in rows if r["links.bottom_plate.drag_area"] >= 0]
+    assert bad and good
+    assert all(r["status"] == "invalid" and "drag_area" in r["message"] for r in bad)
+    assert all(math.isnan(r["final_x"]) and r["diverged"] is None for r in bad)
+    assert all(r["status"] == "ok" and r["final_x"] > 0 for r in good)
+    assert f"{len(bad)} failed" in result.stderr
+    assert f"({len(rows)} runs: " in result.stdout and f"{len(bad)} invalid" in result.stdout
+
+
+@pytest.mark.parametrize("suffix", [".parquet", ".csv"])
+def test_the_python_api(tmp_path, suffix):
+    import urblc.sweep
+
+    (tmp_path / "sweep.yaml").write_text(ISSUE.replace("duration: 20", "duration: 2"))
+    table = urblc.sweep(tmp_path / "sweep.yaml", tmp_path / f"r{suffix}", workers=0)
+    again = urblc.sweep.run_sweep(tmp_path / "sweep.yaml", workers=0)  # in memory only
+    assert table.column("final_x").to_pylist() == again.column("final_x").to_pylist()
+    assert read_results(tmp_path / f"r{suffix}").column("final_x").to_pylist() == (
+        table.column("final_x").to_pylist()
+    )
