@@ -73,8 +73,7 @@ def run(overlay: Path, csv: Path, *extra: str):
 def test_second_run_is_a_hit_with_the_same_csv(vehicle, cache_dir, compiles, tmp_path):
     run(vehicle, tmp_path / "a.csv")
     assert compiles == [str(vehicle)]
-    entries = sorted(p.name for p in (cache_dir / "vehicles").iterdir())
-    assert len(entries) == 2 and entries[0].endswith(".json") and entries[1].endswith(".urblc")
+    assert sorted(p.suffix for p in (cache_dir / "vehicles").iterdir()) == [".json", ".urblc"]
     run(vehicle, tmp_path / "b.csv")
     assert compiles == [str(vehicle)]  # loaded, not compiled
     run(vehicle, tmp_path / "c.csv", "--no-cache")

@@ -1,7 +1,7 @@
 """The build cache: an overlay compiled once is loaded, not recompiled, until a file changes.
 
 ``cached_vehicle(path)`` returns what ``compile_path(path)`` would, from the user's cache
-folder when it can: an entry per overlay (by its resolved path) records the SHA-256 of the
+folder when it can: an entry per overlay (by its absolute path) records the SHA-256 of the
 YAML and of every file its build read (the URDF, the meshes the URDF names) and the build
 artifact (``urblc.compile.artifact``) it gave. A hit hashes those files and loads the
 artifact: no YAML is parsed and no schema, URDF or mesh library is imported. Any change of
@@ -258,7 +258,9 @@ def cached_vehicle(path: Path | str, use_cache: bool | None = None) -> CompiledV
     ``use_cache`` False compiles (and writes no entry); None: the module's ``enabled``.
     """
     given = Path(path)
-    source = given.resolve()
+    # the path as spelt (made absolute, symlinks and '..' kept): what the compile resolves
+    # the URDF against, so that each spelling's entry lists the files it read
+    source = given.absolute()
     digest = file_hash(source) if (enabled if use_cache is None else use_cache) else None
     if digest is not None:
         vehicle = _hit(source, given, digest)
@@ -392,7 +394,7 @@ def cached_profile(path: Path | str, use_cache: bool | None = None) -> LoadedPro
     """``load_profile(path)``, or its cached ``Profile`` (typed as what it stands for)."""
     use = enabled if use_cache is None else use_cache
     given = Path(path)
-    source = given.resolve()
+    source = given.absolute()
     digest = file_hash(source) if use else None
     if digest is not None:
         entry = _read_entry("profiles", source, digest)
