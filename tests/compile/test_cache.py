@@ -322,3 +322,10 @@ def test_copied_vehicle_folder_is_a_fresh_entry(vehicle, cache_dir, compiles, tm
     run(copy / "vehicle.yaml", tmp_path / "c.csv")
     assert len(list((cache_dir / "vehicles").glob("*.json"))) == 1
     assert len(list((cache_dir / "vehicles").glob("*.urblc"))) == 1
+
+
+@pytest.mark.parametrize("command", ["run", "serve", "replay", "validate"])
+def test_every_command_that_compiles_for_a_run_has_no_cache(command):
+    result = invoke(command, "--help")
+    assert result.exit_code == 0
+    assert "--no-cache" in result.output
