@@ -241,3 +241,16 @@ def _rest(vehicle: CompiledVehicle) -> tuple[np.ndarray, np.ndarray, np.ndarray]
 
     q, y = System(vehicle).initial_state(vehicle.run.initial_position, vehicle.run.initial_rpy)
     return q, y, np.zeros(len(vehicle.thruster_names))
+
+
+def test_replaying_a_recorded_run_does_not_take_thrust_for_commands(
+    run: tuple[Path, Path],
+) -> None:
+    """/thrusters (Float64MultiArray, N) is an output: replay never picks it unasked."""
+    result = invoke("replay", run[1], "-o", run[1].with_name("again.csv"))
+    assert result.exit_code == 1
+    assert result.stderr.strip().endswith(
+        "(/thrusters: thrust in N, as urblc's runs record it, not commands; give --topic to "
+        "replay it anyway)"
+    )
+    assert not run[1].with_name("again.csv").exists()

@@ -189,7 +189,7 @@ def test_a_motor_log_flies_as_the_same_thruster_commands(
     """The same commands as Float64MultiArray (the direct path) fly the same trajectory."""
     direct = write_bag(
         tmp_path / "direct.bag", "ros1", every(0.1, 0.0, 10.0, [0.4] * 4 + [0.0] * 2),
-        topic="/thrusters", msgtype=ARRAY,
+        topic="/thruster_commands", msgtype=ARRAY,
     )  # fmt: skip
     a = BagSource(bluerov2, forward_bags["ros1"])
     b = BagSource(bluerov2, direct)

@@ -210,16 +210,32 @@ def _listing(topics: list[tuple[str, str, int]]) -> str:
     )
 
 
+def _thrust_output(topic: tuple[str, str, int]) -> bool:
+    """Whether a topic is a ``.../thrusters`` Float64MultiArray: urblc's thrust output.
+
+    The thrust [N] that urblc's runs publish and record (``urblc.record.mcap``, the ROS 2
+    node), not commands: never chosen unasked.
+    """
+    return topic[1] == ARRAY and topic[0].rsplit("/", 1)[-1] == "thrusters"
+
+
 def _choose(path: Path, topics: list[tuple[str, str, int]], topic: str | None) -> str:
     supported = ", ".join(SUPPORTED_TYPES)
     if topic is None:
-        candidates = [t for t in topics if t[1] in SUPPORTED_TYPES]
+        candidates = [t for t in topics if t[1] in SUPPORTED_TYPES and not _thrust_output(t)]
         if len(candidates) == 1:
             return candidates[0][0]
         if not candidates:
+            output = [t[0] for t in topics if _thrust_output(t)]
+            note = (
+                f" ({', '.join(output)}: thrust in N, as urblc's runs record it, not "
+                "commands; give --topic to replay it anyway)"
+                if output
+                else ""
+            )
             raise BagError(
                 f"{path}: no topic of a type that can be replayed ({supported}); topics: "
-                f"{_listing(topics)}"
+                f"{_listing(topics)}{note}"
             )
         raise BagError(
             f"{path}: {len(candidates)} topics can be replayed, choose one: {_listing(candidates)}"
