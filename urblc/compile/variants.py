@@ -77,12 +77,11 @@ class Variants:
     def __init__(self, overlay: Path | str | LoadedVehicle) -> None:
         from urblc.compile.urdf import build_model, read_urdf
         from urblc.schema.vehicle import vehicle_from_data
-        from urblc.schema.yamlio import LineMap, load_yaml
+        from urblc.schema.yamlio import load_yaml
 
         path = overlay.path if isinstance(overlay, LoadedVehicle) else Path(overlay)
         self.path = path
         self._data, lines = load_yaml(path)
-        self._no_lines = lambda: LineMap(path)  # a variant's errors name its override
         self.loaded = vehicle_from_data(path, _tree(self._data), lines)
         self._urdf = read_urdf(self.loaded.urdf_path)
         self._model = build_model(self._urdf, self.loaded.spec.water.gravity)  # before rotors
@@ -124,6 +123,7 @@ class Variants:
     def vary(self, overrides: Mapping[str, Any] | None = None) -> CompiledVehicle:
         """The vehicle with ``overrides`` ({overlay path: value}) applied, compiled."""
         from urblc.schema.vehicle import vehicle_from_data
+        from urblc.schema.yamlio import LineMap
 
         if not overrides:
             return self.base
@@ -136,7 +136,8 @@ class Variants:
                 continue
             self._set(data, path, parts, _plain(value))
         try:
-            loaded = vehicle_from_data(self.path, data, self._no_lines())
+            # no lines: a variant's errors name its override, not a line of the file
+            loaded = vehicle_from_data(self.path, data, LineMap(self.path))
             vehicle = self._compile(loaded)
         except SpecError as err:
             raise self._blame(err, overrides) from None
