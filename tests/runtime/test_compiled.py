@@ -188,3 +188,13 @@ def test_a_diverging_run_says_when(bluerov2):
             simulate(bluerov2, ConstantSource(np.full(6, 1.0)), 200.0, timing, engine=engine)
         messages.append(str(err.value))
     assert messages[0] == messages[1]
+
+
+@pytest.mark.parametrize("step", [0.05, 0.5])
+def test_many_rows_per_step_and_per_stride_agree(bluerov2, step):
+    """Rows every 10 ms under steps of up to 0.5 s, 4000 rows in one held interval: the
+    compiled integrator hands them over a buffer at a time, none lost, none twice."""
+    timing = Timing(step, 0.01, 0.01, 1e-6)
+    a, b = both(bluerov2, lambda: ConstantSource(np.full(6, 0.3)), 40.0, timing)
+    assert len(a.time) == 4001
+    assert_same(a, b)

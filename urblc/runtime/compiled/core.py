@@ -266,7 +266,7 @@ def _eta(s, va, slip, reverse, eta_sq, symmetric, has_reverse):  # pragma: no co
 # --- derivative ---------------------------------------------------------------------------
 # (arrays are taken out of the NamedTuples once per call: numba counts references on each
 # attribute access, which inside the loops would cost more than the arithmetic)
-@njit(cache=True, nogil=True, _nrt=False)
+@njit(cache=True, nogil=True, inline="always", _nrt=False)
 def rhs(P, models, ws, q, y, target, flow_w, has_flow, out):  # pragma: no cover - compiled
     """Write dy/dt at (q, y) for the lag's voltage targets into out.
 
@@ -391,7 +391,7 @@ def _invert6(A, out):  # pragma: no cover - compiled
                         out[r, j] -= f * out[c, j]
 
 
-@njit(cache=True, nogil=True, _nrt=False)
+@njit(cache=True, nogil=True, inline="always", _nrt=False)
 def _solve(P, ws, h, r, k):  # pragma: no cover - compiled
     """Write W⁻¹ r into k, with the blocks ``step`` left in ws (body, per-thruster 2×2, lag)."""
     n = P.n
@@ -418,7 +418,7 @@ def _solve(P, ws, h, r, k):  # pragma: no cover - compiled
         k[ns + j] = kv
 
 
-@njit(cache=True, nogil=True, _nrt=False)
+@njit(cache=True, nogil=True, inline="always", _nrt=False)
 def step(
     P, models, ws, q, y, target, flow_w, has_flow, h, estimate, q_out, y_out
 ):  # pragma: no cover
@@ -527,7 +527,7 @@ def step(
 @njit(cache=True, nogil=True, _nrt=False)
 def advance(
     P, models, ws, q, y, target, flow_w, has_flow, t0, t1, ctrl,
-    r0, r1, row_limit, per_output, periods, period, rows_q, rows_y, max_steps,
+    r0, r1, room_check, per_output, periods, period, rows_q, rows_y, max_steps,
 ):  # fmt: skip  # pragma: no cover - compiled
     """Integrate (q, y) in place from t0 towards t1 with the target held.
 
@@ -535,8 +535,9 @@ def advance(
     one reached is written to rows_q[r − r0], rows_y[r − r0]. ``ctrl`` is the controller's
     state, updated: [h, h_max, adaptive, steps, rejected, t reached, rows written,
     diverged (1.0: the step fell below MIN_STEP at t)]. Returns at t1 (``ctrl[5]`` NaN),
-    or earlier (``ctrl[5]`` = t reached) after ``max_steps`` steps or once row
-    ``row_limit`` is due (the rows' room is full), so that a caller can look up and go on.
+    or earlier (``ctrl[5]`` = t reached) after ``max_steps`` steps or, with ``room_check``,
+    when the next step's rows might not fit in rows_q any more, so that a caller can empty
+    them and go on (rows_q must hold a step's rows: h_max / row spacing + 2).
     """
     h_max = ctrl[1]
     adaptive = ctrl[2] != 0.0
@@ -547,12 +548,16 @@ def advance(
     nq = len(q)
     ny = len(y)
     y_new = ws.y_new
+    spacing = per_output * period  # [s] between rows
+    room = rows_q.shape[0]
     taken = 0
     while t1 - t > 1e-12 * max(1.0, t1):
-        if taken >= max_steps or r >= row_limit:
+        if taken >= max_steps:
             break
         last = t1 - t <= ctrl[0] * (1 + 1e-9)
         h = t1 - t if last else ctrl[0]
+        if room_check and (r - r0) + int(h / spacing) + 2 > room:
+            break
         err = step(P, models, ws, q, y, target, flow_w, has_flow, h, adaptive, q1, y_new)
         if adaptive and not err <= 1.0:
             ctrl[4] += 1
@@ -616,7 +621,7 @@ def fly_run(
         t1 = end * period
         advance(
             P, models, ws, q, y, targets[i], flows[i], has_flow, k * period, t1, ctrl,
-            row, r1, 1 << 62, per_output, periods, period, rows_q[row:], rows_y[row:], 1 << 62,
+            row, r1, False, per_output, periods, period, rows_q[row:], rows_y[row:], 1 << 62,
         )  # fmt: skip
         finite = True
         for m in range(len(y)):

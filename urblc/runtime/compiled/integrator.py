@@ -18,7 +18,7 @@ from urblc.runtime.compiled.build import Kit, first_step
 from urblc.runtime.compiled.core import MIN_STEP
 
 STRIDE = 64  # steps between two looks at ``stop``
-ROOM = 1024  # rows made per call at most
+ROOM = 1024  # rows made per call at most (more where one step spans more)
 
 
 class CompiledIntegrator:
@@ -36,8 +36,10 @@ class CompiledIntegrator:
         )
         self.work = kit.module.make_work(system.n)
         nq, ny = system.nq, system.ny
-        self.rows_q = np.zeros((ROOM, nq))
-        self.rows_y = np.zeros((ROOM, ny))
+        # room for at least one step's rows, however many output periods a step spans
+        room = max(ROOM, int(timing.step / timing.output_period) + 3)
+        self.rows_q = np.zeros((room, nq))
+        self.rows_y = np.zeros((room, ny))
         self.stopped_at: float | None = None
 
     @property
@@ -66,10 +68,9 @@ class CompiledIntegrator:
                 self.stopped_at = t0 if math.isnan(ctrl[5]) else float(ctrl[5])
                 return q, y
             ctrl[6] = 0.0
-            limit = r0 + ROOM if r0 + ROOM < r1 else 1 << 62
             kit.module.advance(
                 kit.problem, kit.models, self.work, q, y, target, flow, has_flow, t0, t1, ctrl,
-                r0, r1, limit, cut.per_output, cut.periods, cut.period, self.rows_q,
+                r0, r1, True, cut.per_output, cut.periods, cut.period, self.rows_q,
                 self.rows_y, step_budget,
             )  # fmt: skip
             for i in range(int(ctrl[6])):
