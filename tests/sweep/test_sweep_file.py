@@ -81,7 +81,7 @@ BAD = [
      "sweep.yaml:5: parameters.water.current.distribution: expected one of uniform, normal, "
      "lognormal, choice, got 'gamma'"),
     (("[[-0.2, 0, 0], [0, 0, 0], [0.2, 0, 0]]", "{distribution: uniform, low: 1, high: 0}"),
-     "sweep.yaml:5: parameters.water.current.high: high must be above low (component 0)"),
+     "sweep.yaml:5: parameters.water.current.high: high must be at least low (component 0)"),
     (("[[-0.2, 0, 0], [0, 0, 0], [0.2, 0, 0]]", "{distribution: uniform, low: 0}"),
      "sweep.yaml:5: parameters.water.current.high: required key of a uniform distribution "
      "is missing"),

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import os
+import threading
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -129,26 +130,33 @@ def run_sweep(
     folder = Path(keep_trajectories) if keep_trajectories is not None else None
     if out is not None and not out.parent.is_dir():
         raise UrblcError(f"{out}: folder {out.parent} does not exist")
-    plan = plan_sweep(_load(sweep))
-    if out is not None and resume and folder is None and store.finished(out, plan):
-        table = store.read_results(out)
-        if progress is not None:
-            n = len(table)
-            progress(Progress(n, _failed(table), n, n, 0.0, 0, 0))
-        return table
     if out is not None and store.parts_dir(out).exists() and not resume:
         raise UrblcError(
             f"{store.parts_dir(out)} holds the chunks of an interrupted sweep: resume it "
             "(--resume), or remove that folder to start over"
         )
-    if folder is not None:
-        try:
-            folder.mkdir(parents=True, exist_ok=True)
-        except OSError as err:
-            raise UrblcError(f"{folder}: cannot make the folder ({err.strerror})") from None
-    size = chunk_size or default_chunk_size(len(plan.runs))
-    todo = chunks(plan.runs, size)
-    return _Sweep(plan, out, folder, progress).fly(todo, workers, scheduler)
+    spec = _load(sweep)
+    # the cluster starts (its workers import urblc) while this process plans the sweep
+    cluster = _Cluster(workers, scheduler, spec.count) if workers != 0 else None
+    try:
+        plan = plan_sweep(spec)
+        if out is not None and resume and folder is None and store.finished(out, plan):
+            table = store.read_results(out)
+            if progress is not None:
+                n = len(table)
+                progress(Progress(n, _failed(table), n, n, 0.0, 0, 0))
+            return table
+        if folder is not None:
+            try:
+                folder.mkdir(parents=True, exist_ok=True)
+            except OSError as err:
+                raise UrblcError(f"{folder}: cannot make the folder ({err.strerror})") from None
+        size = chunk_size or default_chunk_size(len(plan.runs))
+        todo = chunks(plan.runs, size)
+        return _Sweep(plan, out, folder, progress).fly(todo, cluster)
+    finally:
+        if cluster is not None:
+            cluster.close()
 
 
 def _failed(table: pa.Table) -> int:
@@ -207,8 +215,7 @@ class _Sweep:
             self.tables[key] = table
         self._count(table)
 
-    def fly(self, todo: list[tuple[Run, ...]], workers: int | None,
-            scheduler: str | None) -> pa.Table:  # fmt: skip
+    def fly(self, todo: list[tuple[Run, ...]], cluster: _Cluster | None) -> pa.Table:
         """Fly the chunks not yet written, then join all of them."""
         keys = [self.plan.chunk_key(runs) for runs in todo]
         if self.output is not None:
@@ -218,17 +225,18 @@ class _Sweep:
         if self.skipped:
             self._tell(len(todo))
         trajectories = self.folder is not None
-        if pending and workers == 0:
+        if pending and cluster is None:
             from urblc.sweep.worker import fly_chunk
 
             for key, runs in pending:
                 self.keep(key, runs, fly_chunk(self.plan.job(runs, trajectories, None)))
                 self._tell(len(todo))
         elif pending:
-            with _client(workers, scheduler, len(pending)) as client:
-                for key, runs, results in _dask(client, self.plan, pending, trajectories):
-                    self.keep(key, runs, results)
-                    self._tell(len(todo))
+            assert cluster is not None
+            client = cluster.client()
+            for key, runs, results in _dask(client, self.plan, pending, trajectories):
+                self.keep(key, runs, results)
+                self._tell(len(todo))
         if self.output is None:
             import pyarrow as pa
 
@@ -279,42 +287,76 @@ def _chunk_failed(runs: tuple[Run, ...], detail: str) -> str:
     )
 
 
-class _client:
-    """A Dask client: of a local cluster of worker processes, or of a running scheduler."""
+def _warm() -> None:
+    """What every chunk needs, imported before the first one comes (on each worker)."""
+    import urblc.compile.variants
+    import urblc.record.csv
+    import urblc.runtime.batch
+    import urblc.sweep.worker  # noqa: F401
 
-    def __init__(self, workers: int | None, scheduler: str | None, tasks: int) -> None:
+
+class _Cluster:
+    """A Dask client: of a local cluster of worker processes, or of a running scheduler.
+
+    It is started in a thread at once (``client()`` waits for it), so that the workers
+    start while the sweep is planned.
+    """
+
+    def __init__(self, workers: int | None, scheduler: str | None, runs: int) -> None:
         self.workers = workers if workers is not None else (os.cpu_count() or 1)
-        self.workers = max(1, min(self.workers, tasks))
+        self.workers = max(1, min(self.workers, runs))
         self.scheduler = scheduler
         self.cluster: Any = None
-        self.client: Any = None
+        self._client: Any = None
+        self._error: BaseException | None = None
+        self._closed = False
+        self._thread = threading.Thread(target=self._start, daemon=True)
+        self._thread.start()
 
-    def __enter__(self) -> Any:
+    def _start(self) -> None:
         import logging
 
         from distributed import Client, LocalCluster
 
-        if self.scheduler is not None:
-            try:
-                self.client = Client(self.scheduler, timeout=CONNECT_TIMEOUT)
-            except (OSError, ValueError, TypeError) as err:
-                raise UrblcError(
-                    f"cannot reach the Dask scheduler at {self.scheduler} ({err})"
-                ) from None
-            return self.client
-        self.cluster = LocalCluster(
-            n_workers=self.workers,
-            threads_per_worker=1,
-            processes=True,
-            host="127.0.0.1",
-            dashboard_address=None,
-            silence_logs=logging.ERROR,
-        )
-        self.client = Client(self.cluster)
-        return self.client
+        try:
+            if self.scheduler is not None:
+                try:
+                    self._client = Client(self.scheduler, timeout=CONNECT_TIMEOUT)
+                except (OSError, ValueError, TypeError) as err:
+                    raise UrblcError(
+                        f"cannot reach the Dask scheduler at {self.scheduler} ({err})"
+                    ) from None
+            else:
+                self.cluster = LocalCluster(
+                    n_workers=self.workers,
+                    threads_per_worker=1,
+                    processes=True,
+                    host="127.0.0.1",
+                    dashboard_address=None,
+                    silence_logs=logging.ERROR,
+                )
+                self._client = Client(self.cluster)
+            if not self._closed:
+                try:
+                    self._client.run(_warm)
+                except Exception as err:
+                    detail = " ".join(f"{type(err).__name__}: {err}".split())
+                    raise UrblcError(f"the Dask workers cannot run urblc ({detail})") from None
+        except BaseException as err:  # handed to the thread that waits in client()
+            self._error = err
 
-    def __exit__(self, *exc: object) -> None:
-        if self.client is not None:
-            self.client.close()
+    def client(self) -> Any:
+        """The client, once the cluster is up (its error, if it could not start)."""
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+        return self._client
+
+    def close(self) -> None:
+        """Stop what was started here (a running scheduler and its workers stay)."""
+        self._closed = True
+        self._thread.join()
+        if self._client is not None:
+            self._client.close()
         if self.cluster is not None:
             self.cluster.close()

@@ -217,8 +217,8 @@ def _distribution(path: str, spec: dict, lines: LineMap, loc: KeyPath) -> Parame
         else:
             raise lines.error((*loc, keys[1]), f"expected {len(a)} numbers, as {keys[0]} has")
     for j, (x, y) in enumerate(zip(a, b, strict=True)):
-        if name == "uniform" and not x < y:
-            raise lines.error((*loc, "high"), f"high must be above low (component {j})")
+        if name == "uniform" and not x <= y:
+            raise lines.error((*loc, "high"), f"high must be at least low (component {j})")
         if name == "normal" and not y > 0:
             raise lines.error((*loc, "std"), "std must be positive")
         if name == "lognormal" and not (x > 0 and y > 0):
@@ -280,6 +280,15 @@ class SweepSpec:
         return self.path.parent
 
     @property
+    def count(self) -> int:
+        """How many runs the sweep has: sources × the grid's points × samples."""
+        runs = len(self.profiles) + len(self.bags)
+        for p in self.parameters:
+            runs *= len(p.grid) if p.grid is not None else 1
+        sampling = self.file.sampling
+        return runs * (sampling.samples if sampling is not None else 1)
+
+    @property
     def profiles(self) -> list[str]:
         """The profile names or files, in order."""
         p = self.file.profile
@@ -311,12 +320,9 @@ def load_sweep(path: Path | str) -> SweepSpec:
     if spec.sampling is not None and not random:
         raise lines.error(("sampling",), "sampling needs a parameter with a distribution")
     sweep = SweepSpec(path, lines, spec, params, ())
-    runs = len(sweep.profiles) + len(sweep.bags)
-    if not runs:
+    if not sweep.profiles and not sweep.bags:
         raise lines.error((), "give a profile (or a list of them) or a bag to fly")
-    for p in params:
-        runs *= len(p.grid) if p.grid is not None else 1
-    runs *= spec.sampling.samples if spec.sampling is not None else 1
+    runs = sweep.count
     if runs > MAX_RUNS:
         raise lines.error(("parameters",), f"{runs:,} runs; a sweep has at most {MAX_RUNS:,}")
     return SweepSpec(path, lines, spec, params, parse_metrics(spec.metrics, lines))

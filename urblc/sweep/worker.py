@@ -32,7 +32,8 @@ class RunResult:
 
 
 _BASES: dict[tuple[str, str, str], Any] = {}  # per process: the base, read once
-_PROFILES: dict[str, Any] = {}
+_PROFILES: dict[str, Any] = {}  # the profile last flown
+_SAMPLES: dict[tuple, Any] = {}  # and its samples
 
 
 def _base(base: Base) -> Any:
@@ -66,10 +67,19 @@ def _source(source: Source, vehicle: Any, job: Job) -> Any:
     if source.kind == "profile":
         from urblc.runtime.commands import ProfileSource
         from urblc.schema.profile import load_profile
+        from urblc.sweep.sources import MAX_PERIODS, SampledProfile, sample_profile
 
         if source.path not in _PROFILES:
+            _PROFILES.clear()
             _PROFILES[source.path] = load_profile(source.path)
-        return ProfileSource(_PROFILES[source.path], vehicle, period, source.duration)
+        profile = _PROFILES[source.path]
+        if source.duration / period > MAX_PERIODS:
+            return ProfileSource(profile, vehicle, period, source.duration)
+        key = (source.path, period, source.duration, tuple(vehicle.thruster_names))
+        if key not in _SAMPLES:
+            _SAMPLES.clear()
+            _SAMPLES[key] = sample_profile(profile, vehicle.thruster_names, period, source.duration)
+        return SampledProfile(_SAMPLES[key], vehicle)
     from urblc.runtime.bag import BagSource
 
     return BagSource(vehicle, source.path, source.topic, control_period=period,
