@@ -329,3 +329,16 @@ def test_every_command_that_compiles_for_a_run_has_no_cache(command):
     result = invoke(command, "--help")
     assert result.exit_code == 0
     assert "--no-cache" in result.output
+
+
+@pytest.mark.parametrize("name", ["bluerov2", "bluerov2/fossen", "bluerov2/urbl"])
+def test_bundled_vehicles_fly_the_same_csv_cached(name, cache_dir, compiles, tmp_path):
+    args = ("--vehicle", name, "--profile", "composite", "--duration", "3")
+    for csv in ("fresh", "stored", "loaded"):
+        extra = ("--no-cache",) if csv == "fresh" else ()
+        result = invoke("run", *args, "-o", tmp_path / f"{csv}.csv", *extra)
+        assert result.exit_code == 0, result.stderr
+    assert len(compiles) == 2  # fresh and stored; loaded is a hit
+    fresh = (tmp_path / "fresh.csv").read_bytes()
+    assert (tmp_path / "stored.csv").read_bytes() == fresh
+    assert (tmp_path / "loaded.csv").read_bytes() == fresh
