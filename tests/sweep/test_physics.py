@@ -38,6 +38,12 @@ def read_csv(path: Path) -> tuple[str, np.ndarray]:
     return lines[0], np.array([[float(x) for x in line.split(",")] for line in lines[1:]])
 
 
+def test_the_docs_start_from_the_issues_file():
+    docs = Path(__file__).resolve().parents[2] / "docs" / "sweep.md"
+    first = docs.read_text().split("```yaml\n", 1)[1].split("```", 1)[0]
+    assert first == ISSUE
+
+
 def test_the_issues_file_as_written(tmp_path):
     (tmp_path / "sweep.yaml").write_text(ISSUE)
     out, runs = tmp_path / "results.parquet", tmp_path / "runs"
