@@ -54,9 +54,10 @@ def test_the_compiled_batch_matches_the_numpy_reference(bluerov2):
 def test_a_run_does_not_depend_on_its_batch(bluerov2):
     """Run 2 alone, in a batch of 4, with 1 or 2 threads: the same numbers, bit for bit."""
     pytest.importorskip("numba")
-    four = simulate_batch(bluerov2, sources(), 4.0, positions=STARTS, workers=2)
-    serial = simulate_batch(bluerov2, sources(), 4.0, positions=STARTS, workers=1)
-    one = simulate_batch(bluerov2, [sources()[2]], 4.0, positions=STARTS[2:3])
+    run = {"engine": "compiled"}
+    four = simulate_batch(bluerov2, sources(), 4.0, positions=STARTS, workers=2, **run)
+    serial = simulate_batch(bluerov2, sources(), 4.0, positions=STARTS, workers=1, **run)
+    one = simulate_batch(bluerov2, [sources()[2]], 4.0, positions=STARTS[2:3], **run)
     np.testing.assert_array_equal(four.q, serial.q)
     np.testing.assert_array_equal(four.q[2], one.q[0])
     np.testing.assert_array_equal(four.y[2], one.y[0])
@@ -66,23 +67,22 @@ def test_variants_of_a_vehicle_fly_in_one_batch(bluerov2):
     """Other water per run: the current carries each run by its own speed."""
     currents = [np.array([c, 0.0, 0.0]) for c in (-0.2, 0.0, 0.2)]
     variants = [with_water(bluerov2, current=c) for c in currents]
-    result = simulate_batch(variants, ConstantSource(np.zeros(6)), 10.0)
+    result = simulate_batch(variants, ConstantSource(np.zeros(6)), 10.0, engine="compiled")
     drift = result.q[:, -1, 0] - result.q[:, 0, 0]
     assert drift[0] < drift[1] < drift[2]
     for i, vehicle in enumerate(variants):
-        alone = simulate(vehicle, ConstantSource(np.zeros(6)), 10.0)
+        alone = simulate(vehicle, ConstantSource(np.zeros(6)), 10.0, engine="compiled")
         np.testing.assert_array_equal(result.q[i], alone.q)
 
 
 def test_a_diverged_run_is_a_status_not_an_error(bluerov2):
     """Fixed 0.5 s steps: full thrust blows up, a vehicle at rest does not (as alone)."""
     timing = Timing(0.5, 0.5, 0.5, 0.0)
-    result = simulate_batch(
-        bluerov2, [ConstantSource(np.zeros(6)), ConstantSource(np.ones(6))], 40.0, timing=timing
-    )
+    feeds = [ConstantSource(np.zeros(6)), ConstantSource(np.ones(6))]
+    result = simulate_batch(bluerov2, feeds, 40.0, timing=timing, engine="compiled")
     for i, u in enumerate((np.zeros(6), np.ones(6))):
         try:
-            simulate(bluerov2, ConstantSource(u), 40.0, timing)
+            simulate(bluerov2, ConstantSource(u), 40.0, timing, engine="compiled")
             expected = "ok"
         except SimulationError:
             expected = "diverged"
@@ -102,7 +102,7 @@ def test_bodies_without_thrusters_batch_too(tmp_path):
         box_inertia(m, side, side, side),
         {"density": 1000.0, "drag_area": 0.01, "drag_coefficient": 100.0},
     )
-    result = simulate_batch([body, body], ConstantSource(np.zeros(0)), 2.0)
+    result = simulate_batch([body, body], ConstantSource(np.zeros(0)), 2.0, engine="compiled")
     assert result.q.shape[0] == 2
     np.testing.assert_array_equal(result.q[0], result.q[1])
 

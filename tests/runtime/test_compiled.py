@@ -91,7 +91,7 @@ def test_the_current_past_the_propellers_agrees(bluerov2):
 
 def test_floating_at_the_surface_agrees(bluerov2):
     """Released just below the surface it rises and floats: the surface's wrench acts."""
-    shallow = with_water(bluerov2, surface=0.0, floor=None)
+    shallow = with_water(bluerov2, surface=0.0, floor=-30.0)  # the bundled models, as flown
     position = np.array([0.0, 0.0, -0.3])
     a, b = both(shallow, lambda: ConstantSource(np.zeros(6)), 30.0, position=position)
     assert_same(a, b)
@@ -102,7 +102,7 @@ def test_resting_on_the_sea_floor_agrees(bluerov2):
     """Driven down onto a floor 2 m below: the floor's wrench and its Jacobian act."""
     from urblc.models.seabed import depths
 
-    floored = with_water(bluerov2, surface=None, floor=-2.0)
+    floored = with_water(bluerov2, surface=10.0, floor=-2.0)  # the surface far above
     down = np.array([0.0, 0.0, 0.0, 0.0, -1.0, -1.0])  # the vertical pair, full down
     a, b = both(floored, lambda: ConstantSource(down), 12.0, position=np.array([0.0, 0.0, -1.6]))
     assert_same(a, b)
@@ -111,6 +111,7 @@ def test_resting_on_the_sea_floor_agrees(bluerov2):
 
 
 def test_the_engine_is_chosen_by_argument_and_environment(bluerov2, monkeypatch):
+    monkeypatch.delenv("URBLC_ENGINE", raising=False)  # tests/conftest.py sets numpy
     system = System(bluerov2)
     timing = Timing.for_vehicle(bluerov2)
     cut = plan(1.0, timing)
@@ -136,7 +137,8 @@ def test_an_unknown_engine_is_refused(bluerov2):
         simulate(bluerov2, ConstantSource(np.zeros(6)), 1.0, engine="jax")
 
 
-def test_a_model_without_compiled_kernels_flies_numpy_or_is_refused(bluerov2):
+def test_a_model_without_compiled_kernels_flies_numpy_or_is_refused(bluerov2, monkeypatch):
+    monkeypatch.delenv("URBLC_ENGINE", raising=False)
     import dataclasses
 
     from urblc.models.base import CompiledModel, ForceModel

@@ -266,7 +266,7 @@ def _eta(s, va, slip, reverse, eta_sq, symmetric, has_reverse):  # pragma: no co
 # --- derivative ---------------------------------------------------------------------------
 # (arrays are taken out of the NamedTuples once per call: numba counts references on each
 # attribute access, which inside the loops would cost more than the arithmetic)
-@njit(cache=True, nogil=True, inline="always", _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False)
 def rhs(P, models, ws, q, y, target, flow_w, has_flow, out):  # pragma: no cover - compiled
     """Write dy/dt at (q, y) for the lag's voltage targets into out.
 
