@@ -111,7 +111,8 @@ def allocation(
     extra += [t.command for t in params.tables if t is not None]
     curve_u = np.unique(np.clip(np.concatenate([np.linspace(-1.0, 1.0, 201), *extra]), -1, 1))
     with np.errstate(all="ignore"):  # extreme constants overflow: refused below, by thruster
-        curve = np.array([steady_bollard(params, np.full(n, u))["thrust"] for u in curve_u])
+        grid = np.broadcast_to(curve_u[:, None], (len(curve_u), n))  # every u at once
+        curve = steady_bollard(params, grid)["thrust"]
         rated = steady_bollard(params, np.ones(n))
         ratio = np.where(rated["thrust"] != 0, rated["reaction_torque"] / rated["thrust"], 0.0)
     if not np.all(np.isfinite(cg)):
