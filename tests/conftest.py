@@ -6,14 +6,24 @@ import os
 
 import pytest
 
+from urblc.bundled import vehicle_path
+from urblc.compile.vehicle import CompiledVehicle, compile_path
+
 # Runs fly the numpy reference path unless a test asks for the compiled engine: each new set
 # of force models costs the compiled engine ~10 s of compiling once (then cached), and most
 # tests fly short runs of many small vehicles. tests/runtime/test_compiled.py and
 # test_batch.py fly both engines and hold them equal; a run in CI may set URBLC_ENGINE=auto.
 os.environ.setdefault("URBLC_ENGINE", "numpy")
 
-from urblc.bundled import vehicle_path
-from urblc.compile.vehicle import CompiledVehicle, compile_path
+
+@pytest.fixture(scope="session", autouse=True)
+def _own_cache_folder(tmp_path_factory):
+    """The suite's builds are cached in a folder of its own, never the user's; the compiled
+    steppers (named by their content's hash) stay in the user's, to compile each once."""
+    from urblc.runtime.compiled.build import stepper_folder
+
+    os.environ.setdefault("URBLC_STEPPER_DIR", str(stepper_folder()))
+    os.environ["URBLC_CACHE_DIR"] = str(tmp_path_factory.mktemp("urblc-cache"))
 
 
 @pytest.fixture(scope="session")

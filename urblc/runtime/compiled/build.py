@@ -43,13 +43,19 @@ def wanted() -> bool:
     return os.environ.get(ENGINE_VARIABLE, "").lower() != "numpy" and numba_available()
 
 
-def cache_folder() -> Path:
-    """The cache folder: $URBLC_CACHE_DIR, else $XDG_CACHE_HOME/urblc, ~/.cache/urblc."""
-    given = os.environ.get("URBLC_CACHE_DIR")
+def stepper_folder() -> Path:
+    """Where the specialised steppers go: $URBLC_STEPPER_DIR, else the cache's stepper/.
+
+    (The cache folder is ``urblc.compile.cache.cache_dir``. The steppers' names are their
+    content's hash, so one folder serves every urblc and vehicle; the tests keep their
+    build cache apart but share this one, to compile each stepper once.)
+    """
+    given = os.environ.get("URBLC_STEPPER_DIR")
     if given:
         return Path(given)
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "urblc"
+    from urblc.compile.cache import cache_dir
+
+    return cache_dir() / "stepper"
 
 
 def kernel_models(models) -> list[Any] | None:
@@ -134,7 +140,7 @@ def stepper_module(chosen) -> ModuleType:
         return core
     text = _source(chosen)
     digest = hashlib.sha256(text.encode()).hexdigest()[:16]
-    folder = cache_folder() / "stepper"
+    folder = stepper_folder()
     path = folder / f"stepper_{digest}.py"
     if not path.exists():
         try:

@@ -29,10 +29,12 @@ which costs more than the arithmetic). Only ``make_work`` and ``fly_run`` alloca
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba import njit
+
+jit: Any = njit  # (numba's stubs know no _nrt)
 
 GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
 S_BLEND = 10.0  # [rad/s] as urblc.models.propeller.kernels.S_BLEND
@@ -42,13 +44,13 @@ MIN_STEP = 1e-7  # [s] as simulate._Integrator.MIN_STEP
 MODEL_NAMES: tuple[str, ...] = ()
 
 
-@njit(cache=True, nogil=True, _nrt=False)
+@jit(cache=True, nogil=True, _nrt=False)
 def model_wrenches(models, q, nu, rel, up, flow, out, tau):  # pragma: no cover - compiled
     """Add the models' nonlinear wrenches to tau[:6]; none here."""
     return False
 
 
-@njit(cache=True, nogil=True, _nrt=False)
+@jit(cache=True, nogil=True, _nrt=False)
 def model_jacobians(models, q, nu, rel, up, part, acc):  # pragma: no cover - compiled
     """Add the models' ∂wrench/∂ν to acc (6×6); False where none acts. None here."""
     return False
@@ -128,7 +130,7 @@ class Work(NamedTuple):
     y_new: np.ndarray  # the step's result
 
 
-@njit(cache=True, nogil=True)
+@jit(cache=True, nogil=True)
 def make_work(n):  # pragma: no cover - compiled
     """Scratch for a vehicle with n thrusters."""
     nv = 6 + n
@@ -167,7 +169,7 @@ def make_work(n):  # pragma: no cover - compiled
 
 
 # --- geometry -----------------------------------------------------------------------------
-@njit(cache=True, nogil=True, inline="always", _nrt=False)
+@jit(cache=True, nogil=True, inline="always", _nrt=False)
 def to_body(q, vec, out):  # pragma: no cover - compiled
     """R(q)ᵀ vec (q's quaternion x y z w at q[3:7])."""
     x, y, z, w = q[3], q[4], q[5], q[6]
@@ -177,7 +179,7 @@ def to_body(q, vec, out):  # pragma: no cover - compiled
     out[2] = 2 * (x * z + w * y) * a + 2 * (y * z - w * x) * b + (1 - 2 * (x * x + y * y)) * c
 
 
-@njit(cache=True, nogil=True, _nrt=False)
+@jit(cache=True, nogil=True, _nrt=False)
 def integrate(q, dq, scale, out):  # pragma: no cover - compiled
     """Write q ⊕ (scale·dq) into out: SE(3) exponential of the root twist, plain rotor angles."""
     vx, vy, vz = scale * dq[0], scale * dq[1], scale * dq[2]
@@ -224,7 +226,7 @@ def integrate(q, dq, scale, out):  # pragma: no cover - compiled
         out[j] = q[j] + scale * dq[j - 1]
 
 
-@njit(cache=True, nogil=True, inline="always", _nrt=False)
+@jit(cache=True, nogil=True, inline="always", _nrt=False)
 def _interp(x, xs, fs, m):  # pragma: no cover - compiled
     """np.interp(x, xs[:m], fs[:m]) (clamped at both ends)."""
     if x <= xs[0]:
@@ -241,13 +243,13 @@ def _interp(x, xs, fs, m):  # pragma: no cover - compiled
     return fs[lo] + (fs[hi] - fs[lo]) * (x - xs[lo]) / (xs[hi] - xs[lo])
 
 
-@njit(cache=True, nogil=True, inline="always", _nrt=False)
+@jit(cache=True, nogil=True, inline="always", _nrt=False)
 def _rho(s, reverse, has_reverse):  # pragma: no cover - compiled
     """ρ(s): the reverse factor astern, 1 ahead (kernels.rho)."""
     return reverse if (has_reverse and s < 0.0) else 1.0
 
 
-@njit(cache=True, nogil=True, inline="always", _nrt=False)
+@jit(cache=True, nogil=True, inline="always", _nrt=False)
 def _eta(s, va, slip, reverse, eta_sq, symmetric, has_reverse):  # pragma: no cover - compiled
     """ρ(s) σ κ of the η power term (kernels.eta_factor) for one thruster."""
     if not symmetric:
@@ -266,7 +268,7 @@ def _eta(s, va, slip, reverse, eta_sq, symmetric, has_reverse):  # pragma: no co
 # --- derivative ---------------------------------------------------------------------------
 # (arrays are taken out of the NamedTuples once per call: numba counts references on each
 # attribute access, which inside the loops would cost more than the arithmetic)
-@njit(cache=True, nogil=True, _nrt=False)
+@jit(cache=True, nogil=True, _nrt=False)
 def rhs(P, models, ws, q, y, target, flow_w, has_flow, out):  # pragma: no cover - compiled
     """Write dy/dt at (q, y) for the lag's voltage targets into out.
 
@@ -361,7 +363,7 @@ def rhs(P, models, ws, q, y, target, flow_w, has_flow, out):  # pragma: no cover
         out[i] = acc
 
 
-@njit(cache=True, nogil=True, _nrt=False)
+@jit(cache=True, nogil=True, _nrt=False)
 def _invert6(A, out):  # pragma: no cover - compiled
     """Write A⁻¹ into out (6×6, Gauss–Jordan with partial pivoting; A is overwritten)."""
     for i in range(6):
@@ -391,7 +393,7 @@ def _invert6(A, out):  # pragma: no cover - compiled
                         out[r, j] -= f * out[c, j]
 
 
-@njit(cache=True, nogil=True, inline="always", _nrt=False)
+@jit(cache=True, nogil=True, inline="always", _nrt=False)
 def _solve(P, ws, h, r, k):  # pragma: no cover - compiled
     """Write W⁻¹ r into k, with the blocks ``step`` left in ws (body, per-thruster 2×2, lag)."""
     n = P.n
@@ -418,7 +420,7 @@ def _solve(P, ws, h, r, k):  # pragma: no cover - compiled
         k[ns + j] = kv
 
 
-@njit(cache=True, nogil=True, inline="always", _nrt=False)
+@jit(cache=True, nogil=True, inline="always", _nrt=False)
 def step(
     P, models, ws, q, y, target, flow_w, has_flow, h, estimate, q_out, y_out
 ):  # pragma: no cover
@@ -524,7 +526,7 @@ def step(
 
 
 # --- intervals ----------------------------------------------------------------------------
-@njit(cache=True, nogil=True, _nrt=False)
+@jit(cache=True, nogil=True, _nrt=False)
 def advance(
     P, models, ws, q, y, target, flow_w, has_flow, t0, t1, ctrl,
     r0, r1, room_check, per_output, periods, period, rows_q, rows_y, max_steps,
@@ -595,7 +597,7 @@ def advance(
     ctrl[5] = t if t1 - t > 1e-12 * max(1.0, t1) else np.nan
 
 
-@njit(cache=True, nogil=True)
+@jit(cache=True, nogil=True)
 def fly_run(
     P, models, q, y, starts, targets, flows, has_flow, ctrl, per_output, periods, period,
     rows_q, rows_y,
