@@ -78,7 +78,8 @@ class Cluster:
         for _ in range(2):
             self.procs.append(subprocess.Popen(
                 [BIN / "dask", "worker", "--scheduler-file", self.file, "--host", "127.0.0.1",
-                 "--nthreads", "1", "--no-dashboard"], **common))  # fmt: skip
+                 "--nthreads", "1", "--no-dashboard"], start_new_session=True,
+                **common))  # fmt: skip
         self.wait_for_workers(2)
 
     def client(self):
@@ -95,8 +96,11 @@ class Cluster:
             return sorted(client.run(os.getpid).values())
 
     def close(self) -> None:
-        for proc in reversed(self.procs):
-            proc.terminate()
+        """Stop the processes started here: each worker's session (nanny and worker) at once."""
+        scheduler, *workers = self.procs
+        for proc in workers:
+            os.killpg(proc.pid, signal.SIGKILL)
+        scheduler.terminate()
         for proc in self.procs:
             try:
                 proc.wait(timeout=20)

@@ -119,7 +119,7 @@ def test_drawn_values_the_overlay_refuses_are_rows_marked_invalid(tmp_path):
     good = [r for r in rows if r["links.bottom_plate.drag_area"] >= 0]
     assert bad and good
     assert all(r["status"] == "invalid" and "drag_area" in r["message"] for r in bad)
-    assert all(math.isnan(r["final_x"]) and r["diverged"] is None for r in bad)
+    assert all(r["final_x"] is None and r["diverged"] is None for r in bad)
     assert all(r["status"] == "ok" and r["final_x"] > 0 for r in good)
     assert f"{len(bad)} failed" in result.stderr
     assert f"({len(rows)} runs: " in result.stdout and f"{len(bad)} invalid" in result.stdout
@@ -136,3 +136,28 @@ def test_the_python_api(tmp_path, suffix):
     assert read_results(tmp_path / f"r{suffix}").column("final_x").to_pylist() == (
         table.column("final_x").to_pylist()
     )
+
+
+def test_a_run_that_diverges_is_a_row(tmp_path):
+    # fixed steps of 50 ms cannot follow a propeller 1700 times the T200's: that run diverges
+    (tmp_path / "sweep.yaml").write_text(
+        "profile: forward\nduration: 2\nsimulation: {step: 0.05, tolerance: 0}\n"
+        "parameters:\n  defaults.thruster.propeller.k_m: [0.03, 50.0]\n"
+        "metrics: [final_x, energy, diverged]\n"
+    )
+    out = tmp_path / "r.csv"
+    result = invoke("sweep", tmp_path / "sweep.yaml", "-o", out, "--workers", "0",
+                    "--keep-trajectories", tmp_path / "runs")  # fmt: skip
+    assert result.exit_code == 0, result.stderr
+    assert f"wrote {out} (2 runs: 1 ok, 1 diverged)" in result.stdout
+    assert "2/2 runs, 1 failed" in result.stderr
+    ok, bad = read_results(out).to_pylist()
+    assert ok["status"] == "ok" and ok["diverged"] is False and ok["final_x"] > 0
+    assert bad["status"] == "diverged" and bad["diverged"] is True
+    assert bad["final_x"] is None and bad["energy"] is None  # no value (NaN in pandas)
+    assert bad["message"].startswith("diverged")
+    # its CSV has the rows before it diverged (and the plot of a CSV table leaves it out)
+    assert (tmp_path / "runs" / "run_1.csv").read_text().startswith("# urblc: ")
+    result = invoke("sweep", "--plot", out)
+    assert result.exit_code == 0, result.stderr
+    assert result.stdout.strip() == f"wrote {out.with_suffix('.png')}"

@@ -180,10 +180,12 @@ class _Sweep:
         table = store.read_part(self.output, key)
         if table is None or len(table) != len(runs):
             return False
-        if self.folder is not None:
+        if self.folder is not None:  # the runs that flew have their CSVs there too
             total = len(self.plan.runs)
-            if not all(_trajectory_path(self.folder, r.index, total).is_file() for r in runs):
-                return False
+            flew = [s in ("ok", "diverged") for s in table.column("status").to_pylist()]
+            for run, has in zip(runs, flew, strict=True):
+                if has and not _trajectory_path(self.folder, run.index, total).is_file():
+                    return False
         self._count(table, skipped=True)
         return True
 

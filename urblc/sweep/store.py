@@ -14,6 +14,7 @@ in one piece with fixed writer options.
 from __future__ import annotations
 
 import json
+import math
 import shutil
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -54,7 +55,11 @@ def schema(plan: Plan) -> pa.Schema:
 
 
 def chunk_table(plan: Plan, runs: tuple[Run, ...], results: list[RunResult]) -> pa.Table:
-    """The rows of one chunk."""
+    """The rows of one chunk.
+
+    A metric without a value (a diverged run's, a target never reached) is null, which a
+    CSV can say too (NaN in pandas).
+    """
     import pyarrow as pa
 
     columns: dict[str, list[Any]] = {f.name: [] for f in schema(plan)}
@@ -68,7 +73,8 @@ def chunk_table(plan: Plan, runs: tuple[Run, ...], results: list[RunResult]) -> 
             for name, part in zip(p.columns, parts or [None] * p.width, strict=True):
                 columns[name].append(part)
         for m, v in zip(plan.spec.metrics, result.metrics, strict=True):
-            columns[m.name].append(v)
+            missing = isinstance(v, float) and math.isnan(v)  # no value: null in every format
+            columns[m.name].append(None if missing else v)
         columns["status"].append(result.status)
         columns["message"].append(result.message)
     return pa.table(columns, schema=schema(plan))
