@@ -286,7 +286,7 @@ def test_a_vehicle_without_a_map(
     bluerov2: CompiledVehicle, forward_bags: dict[str, Path], tmp_path: Path
 ) -> None:
     overlay = _without_map(tmp_path)
-    vehicle = dataclasses.replace(bluerov2, source=str(overlay))
+    vehicle = dataclasses.replace(bluerov2, source=str(overlay), ardusub=None)
     path = forward_bags["mcap"]
     message = (
         f"{path}: topic /mavros/rc/out holds ArduSub motor outputs (mavros_msgs/msg/RCOut); "
@@ -296,7 +296,7 @@ def test_a_vehicle_without_a_map(
     )
     with pytest.raises(BagError, match="^" + re.escape(message) + "$"):
         BagSource(vehicle, path)
-    artifact = dataclasses.replace(bluerov2, source=str(tmp_path / "bluerov2.urblc"))
+    artifact = dataclasses.replace(bluerov2, source=str(tmp_path / "bluerov2.urblc"), ardusub=None)
     with pytest.raises(BagError, match="does not carry the map; give the overlay YAML"):
         BagSource(artifact, path)
 
@@ -401,3 +401,18 @@ def test_the_bundled_motor_log(bluerov2: CompiledVehicle) -> None:
     assert at(22.0)[1] > 1.0  # and so went left of its track
     climb = at(26.0)[2] - at(22.0)[2]
     assert climb > 2 * (at(22.0)[2] - at(18.0)[2])  # faster up than the trim's drift
+
+
+def test_an_artifact_carries_the_map(
+    bluerov2: CompiledVehicle, forward_bags: dict[str, Path], tmp_path: Path
+) -> None:
+    """Built once, the map travels in the artifact: its replay flies as the overlay's."""
+    from urblc.compile.artifact import load, save
+
+    save(bluerov2, tmp_path / "b.urblc")
+    loaded = dataclasses.replace(load(tmp_path / "b.urblc"), source=str(tmp_path / "b.urblc"))
+    assert loaded.ardusub == bluerov2.ardusub
+    assert loaded.ardusub["reversed"] == [True, True, False, False, True, True]
+    here = BagSource(loaded, forward_bags["mcap"])
+    there = BagSource(bluerov2, forward_bags["mcap"])
+    np.testing.assert_array_equal(here.values, there.values)

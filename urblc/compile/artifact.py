@@ -42,6 +42,7 @@ def save(vehicle: CompiledVehicle, path: Path) -> None:
         "models": [m.name for m in vehicle.models],
         "lumped": vehicle.lumped is not None,
         "joystick": vehicle.joystick,
+        "ardusub": vehicle.ardusub,
         "scalars": {
             "fluid_density": vehicle.fluid_density,
             "gravity": vehicle.gravity,
@@ -190,6 +191,14 @@ def _joystick(header: dict) -> dict[str, Any]:
     return mapping
 
 
+def _ardusub(header: dict) -> dict[str, Any] | None:
+    """The header's ArduSub motor map (checked at replay, as an overlay's), or None."""
+    mapping = header.get("ardusub")
+    if mapping is not None and not isinstance(mapping, dict):
+        raise ValueError(f"header ardusub is {mapping!r}, expected a mapping or null")
+    return mapping
+
+
 def _read(path: Path) -> dict[str, np.ndarray]:
     """The arrays of an ``.npz`` file; ``ArtifactError`` if it is not one."""
     if path.exists() and not zipfile.is_zipfile(path):
@@ -267,6 +276,7 @@ def _vehicle(path: Path, arrays: dict[str, np.ndarray], header: dict) -> Compile
         joystick=_joystick(header),
         models=_models(path, arrays, header["models"]),
         lumped=lumped,
+        ardusub=_ardusub(header),
     )
 
 

@@ -32,7 +32,7 @@ from typing import Any, get_args, get_origin
 
 import numpy as np
 
-from urblc.compile.vehicle import CompiledVehicle, RunDefaults
+from urblc.compile.vehicle import CompiledVehicle
 from urblc.errors import SpecError, UrblcError
 from urblc.schema.vehicle import LoadedVehicle
 
@@ -230,66 +230,10 @@ class Variants:
         return list(getattr(self.loaded.spec, target))
 
     def _compile(self, loaded: LoadedVehicle) -> CompiledVehicle:
-        """``urblc.compile.vehicle.compile_vehicle``, step for step, with the URDF as read."""
-        import pinocchio as pin
+        """``urblc.compile.vehicle.compile_vehicle`` with the URDF and model as read once."""
+        from urblc.compile.vehicle import compile_vehicle
 
-        from urblc.compile.urdf import link_placement
-        from urblc.compile.vehicle import _add_rotors, _links, compile_models
-        from urblc.models.base import CompileContext
-        from urblc.models.propeller.params import thruster_params
-
-        spec, lines, info = loaded.spec, loaded.lines, self._urdf
-        model = self._model.copy()
-        model.gravity.linear = np.array([0.0, 0.0, -spec.water.gravity])
-
-        def placement(link: str, loc: tuple):
-            return link_placement(
-                model, info.path, link, ".".join(map(str, loc)), lines.line_of(loc), loaded.path
-            )
-
-        links = _links(loaded, info, placement)
-        unmodelled = [
-            name
-            for name, inertial in info.links.items()
-            if inertial.mass > 0 and name not in spec.links
-        ]
-        axes, positions = _add_rotors(model, spec, placement)
-        data = model.createData()
-        cg = np.array(pin.centerOfMass(model, data, pin.neutral(model)))
-        mass = float(data.mass[0])
-        water = spec.water
-        ctx = CompileContext(
-            loaded, model, info, links, mass, cg, water.density, water.gravity, loaded.sections
-        )
-        sim = spec.simulation
-        return CompiledVehicle(
-            name=spec.name,
-            description=spec.description,
-            model=model,
-            fluid_density=water.density,
-            gravity=water.gravity,
-            links=links,
-            unmodelled_links=unmodelled,
-            mass=mass,
-            cg=cg,
-            thruster_names=list(spec.thrusters),
-            thrusters=thruster_params(list(spec.thrusters.values())),
-            thruster_axes=axes,
-            thruster_positions=positions,
-            run=RunDefaults(
-                step=sim.step,
-                control_period=sim.control_period,
-                output_period=sim.output_period,
-                tolerance=sim.tolerance,
-                initial_position=np.array(spec.initial.position),
-                initial_rpy=np.array(spec.initial.rpy),
-            ),
-            urdf_text=info.text,
-            source=str(loaded.path),
-            profiles_dir=str(loaded.profiles_dir),
-            joystick=spec.joystick.mapping(),
-            models=compile_models(ctx),
-        )
+        return compile_vehicle(loaded, (self._urdf, self._model))
 
 
 def _fail(vehicle: CompiledVehicle, names: list[str]) -> CompiledVehicle:

@@ -81,6 +81,8 @@ class CompiledVehicle:
     # one rigid body with rotor spins as states (``urblc.compile.lumped``); None: the
     # multibody model (root + one revolute joint per rotor)
     lumped: LumpedBody | None = None
+    # the overlay's ArduSub motor map (``ArduSubSpec.mapping``) for motor-log replay; None
+    ardusub: dict[str, Any] | None = None
     allocation: Allocation = field(init=False)
 
     def __post_init__(self) -> None:
@@ -180,15 +182,23 @@ def compile_models(ctx: CompileContext) -> tuple[CompiledModel, ...]:
     return tuple(out)
 
 
-def compile_vehicle(loaded: LoadedVehicle) -> CompiledVehicle:
-    """Validate the overlay against the URDF and build the model and its force models."""
+def compile_vehicle(loaded: LoadedVehicle, urdf: tuple[Any, Any] | None = None) -> CompiledVehicle:
+    """Validate the overlay against the URDF and build the model and its force models.
+
+    ``urdf``: the overlay's URDF as already read (``UrdfInfo``) and its Pinocchio model
+    (``build_model``'s, before rotors), reused instead of reading it again (variants).
+    """
     import pinocchio as pin
 
     from urblc.compile.urdf import build_model, link_placement, read_urdf
 
     spec, lines = loaded.spec, loaded.lines
-    info = read_urdf(loaded.urdf_path)
-    model = build_model(info, spec.water.gravity)
+    if urdf is None:
+        info = read_urdf(loaded.urdf_path)
+        model = build_model(info, spec.water.gravity)
+    else:
+        info, model = urdf[0], urdf[1].copy()
+        model.gravity.linear = np.array([0.0, 0.0, -spec.water.gravity])
 
     def placement(link: str, loc: tuple):
         return link_placement(
@@ -237,6 +247,7 @@ def compile_vehicle(loaded: LoadedVehicle) -> CompiledVehicle:
         profiles_dir=str(loaded.profiles_dir),
         joystick=spec.joystick.mapping(),
         models=compile_models(ctx),
+        ardusub=None if spec.ardusub is None else spec.ardusub.mapping(list(spec.thrusters)),
     )
 
 
