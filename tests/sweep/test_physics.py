@@ -161,3 +161,28 @@ def test_a_run_that_diverges_is_a_row(tmp_path):
     result = invoke("sweep", "--plot", out)
     assert result.exit_code == 0, result.stderr
     assert result.stdout.strip() == f"wrote {out.with_suffix('.png')}"
+
+
+def test_profiles_bags_and_an_artifact(tmp_path):
+    from urblc.bundled import vehicle_path
+    from urblc.compile.artifact import save
+    from urblc.compile.vehicle import compile_path
+
+    (tmp_path / "sweep.yaml").write_text(
+        "profile: [forward, yaw]\nbag: [bluerov2/joy.bag]\nduration: 2\n"
+        "parameters:\n  water.current: [[0, 0, 0], [0.2, 0, 0]]\n"
+        "metrics: [final_x, final_yaw, distance]\n"
+    )
+    table = run_sweep(tmp_path / "sweep.yaml", workers=0)
+    assert table.column("source").to_pylist() == ["forward"] * 2 + ["yaw"] * 2 + ["joy.bag"] * 2
+    assert set(table.column("status").to_pylist()) == {"ok"}
+    final_x = table.column("final_x").to_pylist()
+    assert final_x[1] > final_x[0]  # the current carries each source's run forward
+    assert abs(table.column("final_yaw").to_pylist()[2]) > 0.1  # the yaw profile turns
+    # an artifact flies the same profiles (no parameters: it cannot vary overlay paths)
+    save(compile_path(vehicle_path()), tmp_path / "rov.urblc")
+    (tmp_path / "art.yaml").write_text(
+        "vehicle: rov.urblc\nprofile: [forward, yaw]\nduration: 2\nmetrics: [final_x]\n"
+    )
+    art = run_sweep(tmp_path / "art.yaml", workers=0)
+    assert art.column("final_x").to_pylist() == pytest.approx([final_x[0], final_x[2]], abs=1e-9)

@@ -38,6 +38,12 @@ def roles(table: Any) -> tuple[list[str], list[str]]:
     return [n for n in names if not is_metric(n)], [n for n in names if is_metric(n)]
 
 
+def _label(metric: str) -> str:
+    """A metric with its unit: ``top_speed_u [m/s]``, ``time_to_x=10 [s]``."""
+    unit = NAMED[metric][2] if metric in NAMED else "s" if metric.split("=")[0] in TARGETS else ""
+    return f"{metric} [{unit}]" if unit else metric
+
+
 def _values(table: Any, name: str) -> list:
     values = table.column(name).to_pylist()
     return [int(v) if isinstance(v, bool) else v for v in values]
@@ -95,7 +101,7 @@ def plot_results(results: Path | str, out: Path | str) -> Path:
             if i == len(metrics) - 1:
                 ax.set_xlabel(param)
             if j == 0:
-                ax.set_ylabel(metric)
+                ax.set_ylabel(_label(metric))
     if len(groups) > 1:
         axes[0][0].legend(fontsize="small")
     bad = len(ok) - sum(ok)
