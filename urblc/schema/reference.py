@@ -15,6 +15,8 @@ from pydantic_core import PydanticUndefined
 from urblc.models import registered
 from urblc.models.fossen import spec_class
 from urblc.models.propeller.schema import Motor, Propeller, Rotor, Supply, Thruster
+from urblc.schema.ardusub import ArduSubSpec, PwmRange
+from urblc.schema.ardusub import Motor as ArduSubMotor
 from urblc.schema.profile import Demand, ProfileSpec, Segment
 from urblc.schema.vehicle import InitialPose, LinkHydro, Simulation, VehicleSpec, Water
 
@@ -43,6 +45,9 @@ SECTIONS: list[tuple[str, type[BaseModel]]] = [
     ("`fossen`", spec_class()),
     ("`simulation`", Simulation),
     ("`initial`", InitialPose),
+    ("`ardusub`", ArduSubSpec),
+    ("`ardusub.pwm`", PwmRange),
+    ("`ardusub.motors.<thruster name>`", ArduSubMotor),
     ("top level of a profile", ProfileSpec),
     ("`segments[i]`", Segment),
     ("`segments[i].demand`", Demand),
@@ -66,7 +71,7 @@ def _type_name(annotation: Any) -> str:
     if "float | tuple[float, float]" in text:
         return "number or [from, to]"
     text = text.split(", FieldInfo")[0].split(", BeforeValidator")[0]
-    return text.replace("NoneType", "null")
+    return text.replace("NoneType", "null").replace(" | ", " or ")  # a | would cut the table
 
 
 def _default(field: Any) -> str:

@@ -142,7 +142,7 @@ class Thruster(Frozen):
     )
     rotor: Rotor | None = Field(
         None,
-        description="the rotor joint (see `rotor`); a table thruster's rotor only idles "
+        description="the rotor joint (see `rotor`); a table thruster's rotor is torque-free "
         "(default inertia 1e-6 kg·m²)",
     )
     supply: Supply = Field(description="command to voltage (see `supply`)")
