@@ -186,3 +186,21 @@ def test_profiles_bags_and_an_artifact(tmp_path):
     )
     art = run_sweep(tmp_path / "art.yaml", workers=0)
     assert art.column("final_x").to_pylist() == pytest.approx([final_x[0], final_x[2]], abs=1e-9)
+
+
+def test_a_uniform_current_costs_no_energy(tmp_path):
+    # the motion through the water is the same with or without a uniform current (after the
+    # start, where the vehicle moves at -c through it), so the thrusters' loads and the
+    # energy drawn are the same: to within the start's transient, a fraction of a percent
+    (tmp_path / "sweep.yaml").write_text(
+        "profile: forward\nduration: 10\n"
+        "parameters:\n  water.current: [[0, 0, 0], [0.3, 0, 0], [0, 0.3, 0], [-0.3, 0, 0]]\n"
+        "metrics: [energy, distance]\n"
+    )
+    table = run_sweep(tmp_path / "sweep.yaml", workers=0)
+    still, *moving = table.column("energy").to_pylist()
+    assert still > 0
+    for energy in moving:
+        assert abs(energy / still - 1) < 0.005, (energy, still)
+    distance = table.column("distance").to_pylist()
+    assert distance[1] > distance[0] > distance[3]  # carried along, or held back
