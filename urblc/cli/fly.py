@@ -24,7 +24,8 @@ def _timing_options(func):
             "-o",
             "--output",
             type=click.Path(dir_okay=False, path_type=Path),
-            help="CSV to write. Default: <profile, bag or 'live'>.csv in the current folder.",
+            help="CSV to write, or .mcap: a ROS 2 bag of the node's topics (docs/ros2.md). "
+            "Default: <profile, bag or 'live'>.csv in the current folder.",
         ),
         click.option(
             "--step", type=float, help="Largest integrator step [s]. Default: the vehicle's."
@@ -104,6 +105,7 @@ def _check_duration(duration: float | None) -> None:
 
 
 _BYTES_PER_VALUE = 12  # a CSV value and its separator, on average (a 100 000 s run: 11.5)
+_MCAP_BYTES_PER_ROW = 1800  # [bytes] an .mcap row: /odom, /imu, /pressure, ... (~1.7 kB)
 _NOTE_BYTES = 10e9  # a CSV expected to be larger is announced before the run
 
 
@@ -116,10 +118,13 @@ def _check_room(compiled, length, timing, target) -> None:
 
     rows = plan(length, timing).rows  # refuses a run of too many control periods
     size = rows * len(column_names(compiled)) * _BYTES_PER_VALUE
+    kind = "CSV"
+    if target.suffix.lower() == ".mcap":  # six messages a row, ~1.7 kB (tests/record)
+        size, kind = rows * _MCAP_BYTES_PER_ROW, "mcap"
     free = shutil.disk_usage(target.parent).free
     if size > free:
         raise UrblcError(
-            f"{target}: the CSV of {rows:,} rows would take about {size / 1e9:.3g} GB, and "
+            f"{target}: the {kind} of {rows:,} rows would take about {size / 1e9:.3g} GB, and "
             f"{target.parent} has {free / 1e9:.3g} GB free; shorten the run or lengthen "
             "--output-period"
         )
