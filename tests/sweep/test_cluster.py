@@ -141,13 +141,16 @@ def test_a_worker_killed_mid_sweep_has_its_chunks_flown_elsewhere(folder, refere
     parts = parts_dir(out)
     deadline = time.monotonic() + 120
     while len(list(parts.glob("*.parquet"))) < 3 and time.monotonic() < deadline:
+        if not thread.is_alive():
+            break
         time.sleep(0.02)
     written = len(list(parts.glob("*.parquet")))
+    flying = thread.is_alive()
     os.kill(before[0], signal.SIGKILL)  # mid-sweep: 50 chunks of 4 runs, 3 written
     thread.join(timeout=300)
     assert not thread.is_alive()
     assert "error" not in done, done.get("error")
-    assert written < RUNS // 4  # the kill came before the last chunk was back
+    assert flying and 3 <= written < RUNS // 4  # the kill came before the last chunk was back
     assert len(done["table"]) == RUNS
     assert out.read_bytes() == reference
     cluster.wait_for_workers(2)  # the nanny started a new worker process

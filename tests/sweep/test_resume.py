@@ -56,7 +56,7 @@ def wait_for_parts(out: Path, count: int, proc: subprocess.Popen) -> int:
 
 @pytest.mark.parametrize(
     ("how", "options"),
-    [(signal.SIGINT, ("--workers", "2")), (signal.SIGKILL, ("--workers", "0"))],
+    [(signal.SIGINT, ("--workers", "1")), (signal.SIGKILL, ("--workers", "0"))],
     ids=["ctrl-c, local cluster", "killed, one process"],
 )
 def test_an_interrupted_sweep_resumes_to_the_same_file(folder, reference, how, options):
