@@ -97,6 +97,7 @@ def main() -> None:
         folder = Path(tmp)
         (folder / "sweep.yaml").write_text(SWEEP.format(runs=8, duration=2))
         sweep(folder, "warm", "--workers", "0")  # fills the compiled stepper's cache
+        fixed, _ = sweep(folder, "fixed", "--workers", "2")  # 8 runs of 2 s: the fixed cost
         (folder / "sweep.yaml").write_text(SWEEP.format(runs=args.runs, duration=args.duration))
         rows = []
         files = {}
@@ -136,6 +137,10 @@ def main() -> None:
         f"{'yes' if t2 < 10 and args.runs >= 1000 else 'no'} ({t2:.2f} s). Scaling from 1 to "
         f"2 workers: {t1 / t2:.2f}x, an efficiency of {t1 / (2 * t2):.0%}. The result files "
         f"are {'the same bytes' if same else 'NOT the same bytes'} in every configuration.",
+        "",
+        f"Fixed cost (the same process flying 8 runs of 2 s on 2 workers: imports, planning, "
+        f"the cluster's start, each worker reading the vehicle and loading the compiled "
+        f"stepper, the stop): {fixed:.2f} s.",
         "",
         "Where a run's time goes (one process, one thread, the first 100 runs; planning the "
         f"sweep, once: compile the base vehicle, check the parameters, {planned:.2f} s):",

@@ -109,7 +109,8 @@ def _sha256(path: Path) -> str:
     return digest.hexdigest()
 
 
-def _vehicle_file(spec: SweepSpec) -> Path:
+def vehicle_file(spec: SweepSpec) -> Path:
+    """The base vehicle's file: next to the sweep file, else a bundled vehicle."""
     from urblc.bundled import bundled_vehicles, vehicle_path
 
     name = spec.file.vehicle
@@ -129,7 +130,8 @@ def _vehicle_file(spec: SweepSpec) -> Path:
     )
 
 
-def _is_artifact(path: Path) -> bool:
+def is_artifact(path: Path) -> bool:
+    """A build artifact (else an overlay YAML)."""
     return path.suffix == ".urblc" or zipfile.is_zipfile(path)
 
 
@@ -241,9 +243,9 @@ def plan_sweep(spec: SweepSpec) -> Plan:
     from urblc.record.csv import column_names
     from urblc.record.meta import vehicle_digest
 
-    path = _vehicle_file(spec)
+    path = vehicle_file(spec)
     params = spec.parameters
-    if _is_artifact(path):
+    if is_artifact(path):
         if params:
             raise spec.lines.error(
                 params[0].loc,

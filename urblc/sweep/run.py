@@ -119,7 +119,7 @@ def run_sweep(
     ``keep_trajectories``: a folder for each run's CSV (``run_<index>.csv``).
     ``progress``: called after every chunk.
     """
-    from urblc.sweep.plan import plan_sweep
+    from urblc.sweep.plan import is_artifact, plan_sweep, vehicle_file
 
     _check_workers(workers, scheduler)
     if chunk_size is not None and not 1 <= chunk_size <= 10**6:
@@ -136,8 +136,12 @@ def run_sweep(
             "(--resume), or remove that folder to start over"
         )
     spec = _load(sweep)
-    # the cluster starts (its workers import urblc) while this process plans the sweep
-    cluster = _Cluster(workers, scheduler, spec.count) if workers != 0 else None
+    # the cluster starts (its workers read the vehicle) while this process plans the sweep
+    cluster = None
+    if workers != 0:
+        base = vehicle_file(spec)
+        kind = "artifact" if is_artifact(base) else "overlay"
+        cluster = _Cluster(workers, scheduler, spec.count, (kind, str(base)))
     try:
         plan = plan_sweep(spec)
         if out is not None and resume and folder is None and store.finished(out, plan):
@@ -289,12 +293,12 @@ def _chunk_failed(runs: tuple[Run, ...], detail: str) -> str:
     )
 
 
-def _warm() -> None:
-    """What every chunk needs, imported before the first one comes (on each worker)."""
-    import urblc.compile.variants
-    import urblc.record.csv
-    import urblc.runtime.batch
-    import urblc.sweep.worker  # noqa: F401
+def _warm(kind: str, path: str) -> None:
+    """On each worker: urblc imported, the base vehicle read, the compiled stepper loaded."""
+    import urblc.record.csv  # noqa: F401
+    from urblc.sweep.worker import warm
+
+    warm(kind, path)
 
 
 class _Cluster:
@@ -304,10 +308,13 @@ class _Cluster:
     start while the sweep is planned.
     """
 
-    def __init__(self, workers: int | None, scheduler: str | None, runs: int) -> None:
+    def __init__(
+        self, workers: int | None, scheduler: str | None, runs: int, base: tuple[str, str]
+    ) -> None:
         self.workers = workers if workers is not None else (os.cpu_count() or 1)
         self.workers = max(1, min(self.workers, runs))
         self.scheduler = scheduler
+        self.base = base  # (kind, path) of the vehicle the workers read while we plan
         self.cluster: Any = None
         self._client: Any = None
         self._error: BaseException | None = None
@@ -340,7 +347,7 @@ class _Cluster:
                 self._client = Client(self.cluster)
             if not self._closed:
                 try:
-                    self._client.run(_warm)
+                    self._client.run(_warm, *self.base)
                 except Exception as err:
                     detail = " ".join(f"{type(err).__name__}: {err}".split())
                     raise UrblcError(f"the Dask workers cannot run urblc ({detail})") from None

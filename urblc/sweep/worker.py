@@ -36,22 +36,49 @@ _PROFILES: dict[str, Any] = {}  # the profile last flown
 _SAMPLES: dict[tuple, Any] = {}  # and its samples
 
 
+def _read(kind: str, path: str) -> tuple[Any, Any]:
+    """(what the runs are made from, the base vehicle): a ``Variants``, or an artifact's."""
+    if kind == "artifact":
+        from urblc.resolve import load_any_vehicle
+
+        vehicle = load_any_vehicle(path)
+        return vehicle, vehicle
+    from urblc.compile.variants import Variants
+
+    variants = Variants(path)
+    return variants, variants.vary({})
+
+
+_WARM: dict[tuple[str, str], tuple[Any, Any]] = {}  # read by ``warm`` before the first chunk
+
+
+def warm(kind: str, path: str) -> None:
+    """Read the base vehicle and load the compiled stepper before the first chunk comes.
+
+    Run on every worker while the sweep is planned (best effort: a vehicle that cannot be
+    read is reported by the plan, not here).
+    """
+    from urblc.runtime.batch import simulate_batch
+    from urblc.runtime.commands import ConstantSource
+
+    try:
+        found, vehicle = _read(kind, path)
+        source = ConstantSource(np.zeros(len(vehicle.thruster_names)))
+        simulate_batch([vehicle], [source], vehicle.run.control_period, workers=1)
+    except Exception:  # the plan reports it, by file and line
+        return
+    _WARM.clear()
+    _WARM[(kind, path)] = (found, vehicle)
+
+
 def _base(base: Base) -> Any:
     """The ``Variants`` of the base overlay (or the artifact's vehicle), checked by digest."""
     key = (base.kind, base.path, base.digest)
     if key not in _BASES:
         from urblc.record.meta import vehicle_digest
 
-        found: Any
-        if base.kind == "artifact":
-            from urblc.resolve import load_any_vehicle
-
-            found = vehicle = load_any_vehicle(base.path)
-        else:
-            from urblc.compile.variants import Variants
-
-            found = Variants(base.path)
-            vehicle = found.vary({})
+        warmed = _WARM.pop((base.kind, base.path), None)
+        found, vehicle = warmed if warmed is not None else _read(base.kind, base.path)
         if vehicle_digest(vehicle) != base.digest:
             raise UrblcError(
                 f"{base.path}: this worker reads another vehicle there than the machine that "
