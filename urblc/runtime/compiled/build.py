@@ -225,7 +225,7 @@ def problem(system, tolerance: float):
         ),
         momentum=f(M[:6]),
         inverse_mass=f(np.linalg.inv(total)),
-        inverse_body_mass=f(np.linalg.inv(system.body_mass)),
+        body_mass=f(system.body_mass),
         body_jacobian=f(system.body_jacobian),
         tol=float(tolerance),
     )

@@ -91,7 +91,7 @@ class Problem(NamedTuple):
     flags: np.ndarray  # int64: has_reverse, has_kq, has_table, has_symmetric, stiff
     momentum: np.ndarray  # 6×nv: p = momentum @ v
     inverse_mass: np.ndarray  # nv×nv (M + M_A)⁻¹
-    inverse_body_mass: np.ndarray  # 6×6 (M_b + M_A)⁻¹
+    body_mass: np.ndarray  # 6×6 M_b + M_A
     body_jacobian: np.ndarray  # 6×6 −(M_b + M_A)⁻¹ D
     tol: float  # the error weights' tolerance
 
@@ -127,6 +127,8 @@ class Work(NamedTuple):
     cw: np.ndarray
     knu: np.ndarray
     h_cached: np.ndarray  # (1,): the h of winv (NaN: none)
+    lu: np.ndarray  # (1,): 1.0 where W's body block is M_b − γh J as LU factors in W
+    piv: np.ndarray  # (6,) int64: their row order
     y_new: np.ndarray  # the step's result
 
 
@@ -164,6 +166,8 @@ def make_work(n):  # pragma: no cover - compiled
         np.zeros(n),
         np.zeros(6),
         np.full(1, np.nan),
+        np.zeros(1),
+        np.zeros(6, dtype=np.int64),
         np.zeros(ny),
     )
 
@@ -268,7 +272,7 @@ def _eta(s, va, slip, reverse, eta_sq, symmetric, has_reverse):  # pragma: no co
 # --- derivative ---------------------------------------------------------------------------
 # (arrays are taken out of the NamedTuples once per call: numba counts references on each
 # attribute access, which inside the loops would cost more than the arithmetic)
-@jit(cache=True, nogil=True, _nrt=False)
+@jit(cache=True, nogil=True, inline="always", _nrt=False)
 def rhs(P, models, ws, q, y, target, flow_w, has_flow, out):  # pragma: no cover - compiled
     """Write dy/dt at (q, y) for the lag's voltage targets into out.
 
@@ -393,6 +397,48 @@ def _invert6(A, out):  # pragma: no cover - compiled
                         out[r, j] -= f * out[c, j]
 
 
+@jit(cache=True, nogil=True, _nrt=False)
+def _lu6(A, piv):  # pragma: no cover - compiled
+    """Factor A (6×6) in place into L (unit, below) and U with partial pivoting."""
+    for c in range(6):
+        p = c
+        best = abs(A[c, c])
+        for r in range(c + 1, 6):
+            if abs(A[r, c]) > best:
+                best = abs(A[r, c])
+                p = r
+        piv[c] = p
+        if p != c:
+            for j in range(6):
+                A[c, j], A[p, j] = A[p, j], A[c, j]
+        inv = 1.0 / A[c, c]
+        for r in range(c + 1, 6):
+            f = A[r, c] * inv
+            A[r, c] = f
+            if f != 0.0:
+                for j in range(c + 1, 6):
+                    A[r, j] -= f * A[c, j]
+
+
+@jit(cache=True, nogil=True, inline="always", _nrt=False)
+def _lu6_solve(A, piv, b):  # pragma: no cover - compiled
+    """Solve (the matrix ``_lu6`` factored) x = b in place."""
+    for c in range(6):
+        p = piv[c]
+        if p != c:
+            b[c], b[p] = b[p], b[c]
+    for i in range(1, 6):
+        acc = b[i]
+        for j in range(i):
+            acc -= A[i, j] * b[j]
+        b[i] = acc
+    for i in range(5, -1, -1):
+        acc = b[i]
+        for j in range(i + 1, 6):
+            acc -= A[i, j] * b[j]
+        b[i] = acc / A[i, i]
+
+
 @jit(cache=True, nogil=True, inline="always", _nrt=False)
 def _solve(P, ws, h, r, k):  # pragma: no cover - compiled
     """Write W⁻¹ r into k, with the blocks ``step`` left in ws (body, per-thruster 2×2, lag)."""
@@ -401,12 +447,22 @@ def _solve(P, ws, h, r, k):  # pragma: no cover - compiled
     ns = nv + n
     winv, knu, lag, G, inv_L = ws.winv, ws.knu, P.lag, P.G, P.inv_L
     bp, bq, br, bs, cw = ws.P, ws.Q, ws.Rc, ws.S, ws.cw
+    if ws.lu[0] != 0.0:  # (M_b − γh J) k = M_b r
+        Mb = P.body_mass
+        for i in range(6):
+            acc = 0.0
+            for j in range(6):
+                acc += Mb[i, j] * r[j]
+            knu[i] = acc
+        _lu6_solve(ws.W, ws.piv, knu)
+    else:  # k = (I − γh M_b⁻¹ J)⁻¹ r, inverted once per step size
+        for i in range(6):
+            acc = 0.0
+            for j in range(6):
+                acc += winv[i, j] * r[j]
+            knu[i] = acc
     for i in range(6):
-        acc = 0.0
-        for j in range(6):
-            acc += winv[i, j] * r[j]
-        knu[i] = acc
-        k[i] = acc
+        k[i] = knu[i]
     gh = GAMMA * h
     for j in range(n):
         kv = r[ns + j] / (1.0 + gh / lag[j])
@@ -444,27 +500,24 @@ def step(
             for j in range(6):
                 jac[i, j] = 0.0
         if model_jacobians(models, q, y[:6], ws.rel, ws.up, part, jac):
+            # W's body block I − γh M⁻¹ J, J = −D + Σ parts, solved as (M − γh J) k = M r:
+            # M − γh J factored here (W's inverse times M, without forming either)
             stiff = True
-            # W = I − γh (M_b + M_A)⁻¹ (−D + Σ parts)
-            W, Mb, D = ws.W, P.inverse_body_mass, P.damping
+            W, Mb, D = ws.W, P.body_mass, P.damping
             for i in range(6):
                 for j in range(6):
-                    jac[i, j] -= D[i, j]
+                    W[i, j] = Mb[i, j] - gh * (jac[i, j] - D[i, j])
+            _lu6(W, ws.piv)
+            ws.lu[0] = 1.0
+    if not stiff:
+        ws.lu[0] = 0.0
+        if ws.h_cached[0] != h:  # NaN: none cached
+            W, BJ = ws.W, P.body_jacobian
             for i in range(6):
                 for j in range(6):
-                    acc = 0.0
-                    for m in range(6):
-                        acc += Mb[i, m] * jac[m, j]
-                    W[i, j] = (1.0 if i == j else 0.0) - gh * acc
+                    W[i, j] = (1.0 if i == j else 0.0) - gh * BJ[i, j]
             _invert6(W, ws.winv)
-            ws.h_cached[0] = np.nan
-    if not stiff and ws.h_cached[0] != h:  # NaN: none cached
-        W, BJ = ws.W, P.body_jacobian
-        for i in range(6):
-            for j in range(6):
-                W[i, j] = (1.0 if i == j else 0.0) - gh * BJ[i, j]
-        _invert6(W, ws.winv)
-        ws.h_cached[0] = h
+            ws.h_cached[0] = h
     # per-thruster 2×2 blocks and the coupling of ω to ν
     direction, J, dd, kloss, km_eta, kr, kq = P.dir, P.J, P.d, P.kloss, P.km_eta, P.kr, P.kq
     RR, inv_L, kk, reverse, eta_sq, symmetric = P.R, P.inv_L, P.k, P.reverse, P.eta_sq, P.symmetric
