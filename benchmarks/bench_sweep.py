@@ -8,8 +8,9 @@ The issue's must-reach: 1000 runs of the bundled BlueROV2's forward profile, 60 
 on this 2-core machine, from typing `urblc sweep` to the Parquet file, and how it scales
 from 1 to 2 workers (efficiency = T1 / (2 · T2)). Each configuration is a fresh `urblc
 sweep` process (imports, the local Dask cluster's start and stop, the join included),
-after one small sweep that fills the compiled stepper's cache (not timed). The files of
-all configurations must be the same bytes. Then where a run's time goes, in one process.
+after one small sweep that fills the compiled stepper's cache (not timed); the best of
+three tries taken in turn (the machine is shared). The files of all configurations must
+be the same bytes. Then the fixed cost, and where a run's time goes, in one process.
 """
 
 from __future__ import annotations
@@ -90,6 +91,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=1000)
     parser.add_argument("--duration", type=float, default=60.0)
+    parser.add_argument("--repeat", type=int, default=3, help="best of this many, round-robin")
     parser.add_argument("--output", type=Path, default=OUT)
     args = parser.parse_args()
     load = os.getloadavg()
@@ -99,18 +101,21 @@ def main() -> None:
         sweep(folder, "warm", "--workers", "0")  # fills the compiled stepper's cache
         fixed, _ = sweep(folder, "fixed", "--workers", "2")  # 8 runs of 2 s: the fixed cost
         (folder / "sweep.yaml").write_text(SWEEP.format(runs=args.runs, duration=args.duration))
-        rows = []
-        files = {}
-        for label, options in (
+        configs = (
             ("1 worker (local cluster)", ("--workers", "1")),
             ("2 workers (local cluster, the default here)", ("--workers", "2")),
             ("this process (--workers 0, batch threads on every core)", ("--workers", "0")),
-        ):
-            wall, out = sweep(folder, label.split()[0], *options)
-            files[label] = out.read_bytes()
-            rows.append((label, wall))
-            print(f"{label}: {wall:.2f} s", file=sys.stderr)
-        same = len(set(files.values())) == 1
+        )
+        times: dict[str, list[float]] = {label: [] for label, _ in configs}
+        files = set()
+        for _ in range(args.repeat):  # round-robin: the shared machine's load falls alike
+            for label, options in configs:
+                wall, out = sweep(folder, label.split()[0], *options)
+                files.add(out.read_bytes())
+                times[label].append(wall)
+                print(f"{label}: {wall:.2f} s", file=sys.stderr)
+        rows = [(label, min(walls)) for label, walls in times.items()]
+        same = len(files) == 1
         planned, parts = breakdown(folder, min(100, args.runs))
     t1, t2 = rows[0][1], rows[1][1]
     lines = [
@@ -124,13 +129,14 @@ def main() -> None:
         f"of {args.runs} draws over the current (x and y, ±0.3 m/s) and the thrust constant "
         "k_m (0.025 to 0.035 kg); seven metrics. Wall time of a fresh `urblc sweep` process, "
         "end to end (imports, the local cluster's start and stop, the Parquet file); the "
-        "compiled stepper's cache filled beforehand.",
+        "compiled stepper's cache filled beforehand; the tries taken in turn.",
         "",
-        "| workers | wall time [s] | runs per second |",
-        "|---|---|---|",
+        f"| workers | wall time [s], best of {args.repeat} | runs per second | every try [s] |",
+        "|---|---|---|---|",
     ]
     for label, wall in rows:
-        lines.append(f"| {label} | {wall:.2f} | {args.runs / wall:.0f} |")
+        tries = ", ".join(f"{t:.1f}" for t in times[label])
+        lines.append(f"| {label} | {wall:.2f} | {args.runs / wall:.0f} | {tries} |")
     lines += [
         "",
         f"Must reach: under 10 s for 1000 runs on 2 workers: "
