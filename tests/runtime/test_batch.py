@@ -141,3 +141,18 @@ def test_no_runs_and_mixed_thruster_counts_are_refused(bluerov2, tmp_path):
     body = single_body(tmp_path, m, box_inertia(m, side, side, side), {"density": 1000.0})
     with pytest.raises(UrblcError, match="must have as many thrusters"):
         simulate_batch([bluerov2, body], ConstantSource(np.zeros(6)), 1.0)
+
+
+def test_the_package_offers_the_batch_and_the_sweep_lazily():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, urblc\n"
+        "assert 'urblc.runtime.batch' not in sys.modules and 'dask' not in sys.modules\n"
+        "from urblc.runtime.batch import simulate_batch\n"
+        "assert urblc.simulate_batch is simulate_batch and callable(urblc.sweep)\n"
+        "try:\n    urblc.nothing\nexcept AttributeError as err:\n    print(err)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "module 'urblc' has no attribute 'nothing'"
