@@ -200,3 +200,29 @@ def test_many_rows_per_step_and_per_stride_agree(bluerov2, step):
     a, b = both(bluerov2, lambda: ConstantSource(np.full(6, 0.3)), 40.0, timing)
     assert len(a.time) == 4001
     assert_same(a, b)
+
+
+@pytest.mark.parametrize("stoppable", [False, True])
+def test_streamed_rows_are_the_whole_runs(bluerov2, stoppable):
+    """``fly`` (the rows streamed a buffer at a time, ``stop`` asked every STRIDE steps) and
+    ``simulate`` (the run flown whole by ``fly_run``) give the same rows, bit for bit."""
+    from urblc.runtime.simulate import fly
+
+    timing = Timing(0.5, 0.01, 0.01, 1e-6)  # 3001 rows: the streaming buffer refills
+    source = ConstantSource(np.full(6, 0.3))
+    whole = simulate(bluerov2, source, 30.0, timing, engine="compiled")
+    rows: list = []
+    flight = fly(
+        bluerov2,
+        source,
+        30.0,
+        timing,
+        sink=lambda t, q, y, u: rows.append((t, q, y, u)),
+        stop=(lambda: False) if stoppable else None,
+        engine="compiled",
+    )
+    assert flight.steps == whole.steps and len(rows) == len(whole.time)
+    np.testing.assert_array_equal([r[0] for r in rows], whole.time)
+    np.testing.assert_array_equal(np.array([r[1] for r in rows]), whole.q)
+    np.testing.assert_array_equal(np.array([r[2] for r in rows]), whole.y)
+    np.testing.assert_array_equal(np.array([r[3] for r in rows]), whole.command)

@@ -112,7 +112,7 @@ def simulate_batch(
         raise UrblcError(f"simulate_batch: engine must be compiled or numpy, got {engine!r}")
     kits = None if engine == "numpy" else _kits(runs, timing, engine == "compiled")
     if kits is not None:
-        return _compiled(runs, feeds, cut, timing, kits, positions, rpys, workers)
+        return _compiled(runs, feeds, cut, timing, kits, positions, rpys, workers)[0]
     return _one_by_one(runs, feeds, duration, cut, timing, positions, rpys)
 
 
@@ -178,8 +178,36 @@ def _intervals(system: System, source, cut: Plan):
     return np.array(starts, dtype=np.int64), u, targets, np.array(flows, dtype=float)
 
 
+def fly_alone(vehicle, source, cut: Plan, timing: Timing, system, kit, position, rpy):
+    """One run of the compiled engine flown whole, as ``simulate`` returns it.
+
+    The fast path of ``simulate`` (no pacing, a source known in advance): the rows come
+    straight from ``fly_run``, bit for bit those ``fly`` gives with the compiled engine; a
+    run that diverges raises the ``SimulationError`` that ``fly`` raises.
+    """
+    from urblc.runtime.compiled.core import MIN_STEP
+
+    positions = None if position is None else np.asarray(position, dtype=float)[None]
+    rpys = None if rpy is None else np.asarray(rpy, dtype=float)[None]
+    result, ctrls = _compiled(
+        [vehicle], [source], cut, timing, [(system, kit)], positions, rpys, workers=1
+    )
+    if result.status[0] != "ok":
+        t = ctrls[0, 5]
+        if ctrls[0, 7]:
+            raise SimulationError(
+                f"the simulation diverged at t = {t:.6f} s (step below {MIN_STEP} s); "
+                "check the vehicle's parameters"
+            )
+        raise SimulationError(f"the simulation diverged before t = {t:.3f} s; try a smaller step")
+    return result.trajectory(0)
+
+
 def _compiled(runs, feeds, cut: Plan, timing: Timing, kits, positions, rpys, workers):
-    """Every run through the compiled ``fly_run``, in parallel threads (numba frees the GIL)."""
+    """Every run through the compiled ``fly_run``, in parallel threads (numba frees the GIL).
+
+    Returns the batch and each run's controller state (``core.advance``'s ``ctrl``).
+    """
     count = len(runs)
     system0 = kits[0][0]
     nq, ny, n = system0.nq, system0.ny, system0.n
@@ -227,7 +255,7 @@ def _compiled(runs, feeds, cut: Plan, timing: Timing, kits, positions, rpys, wor
         for i in range(count):
             fly_one(i)
     diverged = codes != 0
-    return BatchResult(
+    result = BatchResult(
         time=_times(cut),
         q=qs,
         y=ys,
@@ -237,6 +265,7 @@ def _compiled(runs, feeds, cut: Plan, timing: Timing, kits, positions, rpys, wor
         steps=ctrls[:, 3].astype(np.int64),
         vehicles=tuple(runs),
     )
+    return result, ctrls
 
 
 def _one_by_one(runs, feeds, duration: float, cut: Plan, timing: Timing, positions, rpys):

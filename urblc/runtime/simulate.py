@@ -409,6 +409,13 @@ def simulate(
             "the output period"
         )
     system = system or System(vehicle)
+    if realtime is None and hasattr(source, "held_until"):  # known in advance: fly it whole
+        integrator = make_integrator(system, timing, cut, engine)
+        kit = getattr(integrator, "kit", None)
+        if kit is not None:  # the compiled engine, rows straight from its loop
+            from urblc.runtime.batch import fly_alone
+
+            return fly_alone(vehicle, source, cut, timing, system, kit, position, rpy)
     times = np.array([cut.row_period(r) for r in range(cut.rows)], dtype=float) * cut.period
     qs = np.empty((cut.rows, system.nq))
     ys = np.empty((cut.rows, system.ny))
