@@ -73,9 +73,10 @@ def forward(repeat: int) -> list[str]:
         "|---|---|---|---|---|",
     ]
     for engine in ("compiled", "numpy"):
-        traj = simulate(vehicle, source(), DURATION, timing, system, engine=engine)
+        src = source()  # the commands, sampled once (as bench_run.py's inner loop has them)
+        traj = simulate(vehicle, src, DURATION, timing, system, engine=engine)
         wall = best_of(
-            lambda e=engine: simulate(vehicle, source(), DURATION, timing, system, engine=e),
+            lambda e=engine, s=src: simulate(vehicle, s, DURATION, timing, system, engine=e),
             repeat,
         )
         error = np.linalg.norm(traj.q[:, :3] - qr[::per_row, :3], axis=1).max()

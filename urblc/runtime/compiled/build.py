@@ -241,15 +241,23 @@ class Kit:
 
 
 def kit(system, tolerance: float) -> Kit | None:
-    """The compiled stepper for ``system``; None where its models have no compiled kernels."""
-    chosen = kernel_models(system.models)
-    if chosen is None:
-        return None
-    from urblc.models.compiled import prepare
+    """The compiled stepper for ``system``; None where its models have no compiled kernels.
 
-    module = stepper_module(chosen)
-    models = tuple(prepare(m.params) for m in chosen)
-    return Kit(module, problem(system, tolerance), models)
+    Kept on the system (one per tolerance): a system flown again needs no new one.
+    """
+    kits = system.__dict__.setdefault("_compiled_kits", {})
+    if tolerance in kits:
+        return kits[tolerance]
+    chosen = kernel_models(system.models)
+    made = None
+    if chosen is not None:
+        from urblc.models.compiled import prepare
+
+        module = stepper_module(chosen)
+        models = tuple(prepare(m.params) for m in chosen)
+        made = Kit(module, problem(system, tolerance), models)
+    kits[tolerance] = made
+    return made
 
 
 def first_step(step: float, adaptive: bool) -> float:
