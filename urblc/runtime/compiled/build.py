@@ -79,6 +79,10 @@ def _source(chosen) -> str:
     head, rest = core.split(BEGIN, 1)
     _, tail = rest.split(END, 1)
     lines = [BEGIN, f"MODEL_NAMES = {tuple(m.name for m in chosen)!r}"]
+    # numba's cache checks a file's own stamp only, not those of the functions it calls:
+    # the kernels' sources are part of this file's text (and so of its name), so that a
+    # changed kernel makes a new stepper rather than reusing the old machine code
+    lines += [f"# {name}: {digest}" for name, digest in _kernel_digests(chosen)]
     for i, m in enumerate(chosen):
         names = []
         if m.model.wrench is not None:
@@ -122,6 +126,20 @@ def _source(chosen) -> str:
             ]
     lines += ["    return hit", "", "", END]
     return head + "\n".join(lines) + tail
+
+
+def _kernel_digests(chosen) -> list[tuple[str, str]]:
+    """SHA-256 of each kernel module's file and of the files beside it (what it imports)."""
+    files: set[Path] = set()
+    for m in chosen:
+        spec = importlib.util.find_spec(m.model.compiled)
+        if spec is not None and spec.origin:
+            origin = Path(spec.origin)
+            files.add(origin)
+            files.update(origin.parent.glob("*.py"))
+    return [
+        (path.name, hashlib.sha256(path.read_bytes()).hexdigest()[:16]) for path in sorted(files)
+    ]
 
 
 _MODULES: dict[tuple[str, ...], ModuleType] = {}
