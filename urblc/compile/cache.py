@@ -29,10 +29,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, cast
 
-import numpy as np
-
 from urblc import __version__
 from urblc.errors import UrblcError
+from urblc.schema.segments import AXES, Segments
 
 if TYPE_CHECKING:
     from urblc.compile.vehicle import CompiledVehicle
@@ -296,7 +295,7 @@ class Spec:
 
 
 @dataclass(frozen=True)
-class Profile:
+class Profile(Segments):
     """A validated profile read back from the cache; flies as a ``LoadedProfile`` does.
 
     ``sample`` and ``check_thrusters`` give what ``LoadedProfile``'s do (tested to be
@@ -306,50 +305,12 @@ class Profile:
     spec: Spec
     path: Path
 
-    @property
-    def name(self) -> str:
-        return self.path.stem
-
-    @property
-    def duration(self) -> float:
-        if self.spec.duration is not None:
-            return self.spec.duration
-        return float(sum(seg.duration for seg in self.spec.segments))
-
     def check_thrusters(self, names: list[str]) -> None:
         for seg in self.spec.segments:
             if any(name not in names for name in seg.thrusters or {}):
                 from urblc.schema.profile import load_profile
 
                 load_profile(self.path).check_thrusters(names)  # raises, with the line
-
-    def sample(self, times: np.ndarray, names: list[str]) -> tuple[np.ndarray, np.ndarray]:
-        """As ``LoadedProfile.sample``, operation for operation."""
-        self.check_thrusters(names)
-        demand = np.zeros((len(times), 6))
-        direct = np.zeros((len(times), len(names)))
-        start = 0.0
-        for seg in self.spec.segments:
-            end = start + seg.duration
-            mask = (times >= start - 1e-12) & (times < end - 1e-12)
-            frac = (times[mask] - start) / seg.duration
-            if seg.demand is not None:
-                for j, axis in enumerate(AXES):
-                    demand[mask, j] = _ramp(seg.demand[axis], frac)
-            else:
-                for name, value in (seg.thrusters or {}).items():
-                    direct[mask, names.index(name)] = _ramp(value, frac)
-            start = end
-        return demand, direct
-
-
-AXES = ("surge", "sway", "heave", "roll", "pitch", "yaw")  # as urblc.schema.profile.AXES
-
-
-def _ramp(value: float | tuple[float, float], frac: np.ndarray) -> np.ndarray:
-    if isinstance(value, tuple):
-        return value[0] + (value[1] - value[0]) * frac
-    return np.full(frac.shape, float(value))
 
 
 def _number(value: object) -> float:

@@ -19,17 +19,16 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
 
-import numpy as np
 from pydantic import BeforeValidator, Field, model_validator
 
 from urblc.errors import SpecError
+from urblc.schema.segments import AXES as AXES  # the demand axes, named here too
+from urblc.schema.segments import Segments
 from urblc.schema.yamlio import LineMap, load_yaml, validate
 from urblc.spec import Finite, Frozen, not_a_number
 
 MAX_DURATION = 1e8  # [s] (about three years) the longest segment or run a profile asks for
 Duration = Annotated[Finite, Field(gt=0, le=MAX_DURATION)]
-
-AXES = ("surge", "sway", "heave", "roll", "pitch", "yaw")
 
 
 def _unit(value: Any, what: str = "") -> float:
@@ -96,24 +95,12 @@ class ProfileSpec(Frozen):
 
 
 @dataclass(frozen=True)
-class LoadedProfile:
+class LoadedProfile(Segments):
     """A validated profile and where it came from."""
 
     spec: ProfileSpec
     path: Path
     lines: LineMap
-
-    @property
-    def name(self) -> str:
-        """Profile name: the file stem."""
-        return self.path.stem
-
-    @property
-    def duration(self) -> float:
-        """Run length [s] the profile asks for."""
-        if self.spec.duration is not None:
-            return self.spec.duration
-        return float(sum(seg.duration for seg in self.spec.segments))
 
     def check_thrusters(self, names: list[str]) -> None:
         """Every thruster named in the profile must exist on the vehicle."""
@@ -124,35 +111,6 @@ class LoadedProfile:
                         ("segments", i, "thrusters", name),
                         f"no thruster {name!r} on this vehicle; thrusters are: {', '.join(names)}",
                     )
-
-    def sample(self, times: np.ndarray, names: list[str]) -> tuple[np.ndarray, np.ndarray]:
-        """Commands at ``times``: (demand [len, 6], thruster commands [len, n]).
-
-        A segment contributes either a demand or thruster commands; the other is zero.
-        Segment boundaries belong to the later segment.
-        """
-        self.check_thrusters(names)
-        demand = np.zeros((len(times), 6))
-        direct = np.zeros((len(times), len(names)))
-        start = 0.0
-        for seg in self.spec.segments:
-            end = start + seg.duration
-            mask = (times >= start - 1e-12) & (times < end - 1e-12)
-            frac = (times[mask] - start) / seg.duration
-            if seg.demand is not None:
-                for j, axis in enumerate(AXES):
-                    demand[mask, j] = _ramp(getattr(seg.demand, axis), frac)
-            else:
-                for name, value in (seg.thrusters or {}).items():
-                    direct[mask, names.index(name)] = _ramp(value, frac)
-            start = end
-        return demand, direct
-
-
-def _ramp(value: float | tuple[float, float], frac: np.ndarray) -> np.ndarray:
-    if isinstance(value, tuple):
-        return value[0] + (value[1] - value[0]) * frac
-    return np.full(frac.shape, float(value))
 
 
 def load_profile(path: Path | str) -> LoadedProfile:
