@@ -30,6 +30,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from bench_run import best_of  # benchmarks/, on the path above
+
 from urblc.bundled import vehicle_path
 from urblc.compile.vehicle import compile_path
 from urblc.resolve import find_profile
@@ -41,15 +43,6 @@ from urblc.runtime.simulate import Timing, simulate
 
 OUT = Path(__file__).parent / "results" / "speed.md"
 DURATION = 60.0
-
-
-def best_of(fn, repeat: int) -> float:
-    best = float("inf")
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - start)
-    return best
 
 
 def forward(repeat: int) -> list[str]:
