@@ -57,7 +57,8 @@ def _timing_options(func):
             expose_value=False,  # read by _fly from the click context
             callback=lambda ctx, _, value: ctx.meta.__setitem__(_ENGINE, value),
             help="Integrate with the compiled (numba) stepper or the numpy reference path; "
-            "auto: compiled where it pays (long runs; starting numba costs about 0.5 s).",
+            "auto: compiled where it pays (runs of 300 largest steps and more; starting "
+            "numba costs about 0.5 s).",
         ),
     ]
     for option in reversed(options):

@@ -220,11 +220,12 @@ class _Integrator:
 
 ENGINES = ("compiled", "numpy")
 # Where the compiled engine pays: starting it costs about 0.5 s once per process (importing
-# numba and loading the cached machine code), a numpy step about 0.15 ms and a compiled one
-# 2 µs, so from about 3000 steps on (a run whose duration is that many largest steps: a lower
-# bound of the steps it takes), or at once when numba is already loaded (a batch, a sweep,
-# a script that flies many runs).
-COMPILED_FROM_STEPS = 3000
+# numba and loading the cached machine code), a numpy step 0.15 to 0.7 ms (near the surface)
+# and a compiled one about 1 µs, so from a few thousand steps on. The error control keeps
+# steps well below the largest (600 s of the default BlueROV2, largest step 1 s, take 8474:
+# numpy 6 s, compiled 0.8 s with its start), so a run of at least 300 largest steps, or at
+# once when numba is already loaded (a batch, a sweep, a script that flies many runs).
+COMPILED_FROM_STEPS = 300
 
 
 def worth_compiling(timing: Timing, cut: Plan) -> bool:
