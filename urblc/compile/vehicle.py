@@ -8,6 +8,7 @@ rotors spin.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -20,6 +21,7 @@ from urblc.models.base import CompileContext, CompiledModel, LinkField, centre_o
 from urblc.models.propeller.params import TABLE_ROTOR_INERTIA, ThrusterParams, thruster_params
 
 if TYPE_CHECKING:  # the schema (pydantic models) is not needed to run an artifact
+    from urblc.models.propeller.kernels import Propeller
     from urblc.schema.vehicle import LoadedVehicle
 
 
@@ -108,6 +110,13 @@ class CompiledVehicle:
     def cb(self) -> np.ndarray:
         """Centre of buoyancy [m], root frame."""
         return centre_of_buoyancy(self.links)
+
+    @functools.cached_property
+    def propeller(self) -> Propeller:
+        """The thrusters as the runtime's arrays (``kernels.propeller``), made once."""
+        from urblc.models.propeller.kernels import propeller
+
+        return propeller(self.thrusters, self.thruster_axes, self.thruster_positions)
 
     @property
     def net_buoyancy(self) -> float:

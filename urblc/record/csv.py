@@ -68,7 +68,7 @@ def column_names(vehicle: CompiledVehicle) -> list[str]:
 
 def columns(vehicle: CompiledVehicle, traj: Trajectory) -> tuple[list[str], np.ndarray]:
     """Header names (with units) and the table; each row depends on its own state only."""
-    prop = kernels.propeller(vehicle.thrusters, vehicle.thruster_axes, vehicle.thruster_positions)
+    prop = vehicle.propeller
     n = prop.n
     nv = 6 + n
     nu = traj.y[:, :6]

@@ -44,9 +44,7 @@ class System:
         self.jacobians = [(m.model.jacobian, m.params) for m in self.models if m.model.jacobian]
         self.scratch = np.zeros(6)
         self.jacobian_part = np.zeros((6, 6))
-        self.prop = kernels.propeller(
-            vehicle.thrusters, vehicle.thruster_axes, vehicle.thruster_positions
-        )
+        self.prop = vehicle.propeller
         n = self.prop.n
         self.n = n
         self.lumped = vehicle.lumped

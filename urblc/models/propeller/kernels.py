@@ -66,8 +66,10 @@ def propeller(params: ThrusterParams, axes: np.ndarray, positions: np.ndarray) -
     n_thrusters = len(p.direction)
     table = p.is_table
     symmetric = p.symmetric.astype(bool)
-    # v_a = G ν: velocity of each rotor centre along its axis (ν = body twist)
-    rows = [np.r_[n, np.cross(r, n)] for n, r in zip(axes, positions, strict=True)]
+    # v_a = G ν: velocity of each rotor centre along its axis (ν = body twist): [n, r × n]
+    axes = np.asarray(axes, dtype=float).reshape(n_thrusters, 3)
+    positions = np.asarray(positions, dtype=float).reshape(n_thrusters, 3)
+    G = np.hstack((axes, np.cross(positions, axes).reshape(n_thrusters, 3)))
     # root wrench = Bt @ [F; direction·τ_load]: thrust at the rotor, load couple along n
     Bt = np.zeros((6, 2 * n_thrusters))
     for j, (n, r) in enumerate(zip(axes, positions, strict=True)):
@@ -100,7 +102,7 @@ def propeller(params: ThrusterParams, axes: np.ndarray, positions: np.ndarray) -
         has_symmetric=bool(symmetric.any()),
         all_symmetric=bool(symmetric.all()),
         inv_L=np.where(table, 0.0, 1.0 / p.inductance),  # no motor on a table
-        G=np.array(rows).reshape(n_thrusters, 6),
+        G=G,
         Bt=Bt,
     )
 
