@@ -20,7 +20,7 @@ from urblc.errors import SimulationError, UrblcError
 from urblc.models.propeller import kernels
 from urblc.runtime.commands import CommandSource
 from urblc.runtime.dynamics import System
-from urblc.runtime.simulate import Plan, Timing, Trajectory, plan, simulate
+from urblc.runtime.simulate import Plan, Timing, Trajectory, compiled_kit, plan, simulate
 
 
 @dataclass(frozen=True)
@@ -110,7 +110,7 @@ def simulate_batch(
         raise UrblcError(f"simulate_batch: workers must be a positive integer, got {workers!r}")
     if engine not in (None, "compiled", "numpy"):
         raise UrblcError(f"simulate_batch: engine must be compiled or numpy, got {engine!r}")
-    kits = None if engine == "numpy" else _kits(runs, timing, engine == "compiled")
+    kits = None if engine == "numpy" else _kits(runs, timing, engine)
     if kits is not None:
         return _compiled(runs, feeds, cut, timing, kits, positions, rpys, workers)[0]
     return _one_by_one(runs, feeds, duration, cut, timing, positions, rpys)
@@ -121,32 +121,18 @@ def _times(cut: Plan) -> np.ndarray:
     return np.minimum(np.arange(cut.rows) * cut.per_output, cut.periods) * cut.period
 
 
-def _kits(runs, timing: Timing, required: bool):
-    """Each run's system and compiled stepper (shared by the runs of one vehicle).
+def _kits(runs, timing: Timing, engine: str | None):
+    """Each run's system and compiled kit (shared by the runs of one vehicle).
 
-    None where numba is missing or a vehicle's models have no compiled kernels (unless
-    ``required``: then an error says so).
+    None: fly them all with numpy (``simulate.compiled_kit`` chooses, vehicle by vehicle).
     """
-    from urblc.runtime.compiled import build
-
-    if not (build.wanted() or required):
-        return None
-    if not build.numba_available():
-        if required:
-            raise UrblcError("simulate_batch: the compiled engine needs numba (pip install numba)")
-        return None
     made: dict[int, tuple] = {}
     kits = []
     for vehicle in runs:
         if id(vehicle) not in made:
             system = System(vehicle)
-            kit = build.kit(system, timing.tolerance or 1.0)
+            kit = compiled_kit(system, timing, None, engine)
             if kit is None:
-                if required:
-                    raise UrblcError(
-                        f"simulate_batch: vehicle {vehicle.name} has a force model without "
-                        "compiled kernels; the compiled engine cannot fly it"
-                    )
                 return None
             made[id(vehicle)] = (system, kit)
         kits.append(made[id(vehicle)])

@@ -235,31 +235,41 @@ def worth_compiling(timing: Timing, cut: Plan) -> bool:
     return cut.periods * cut.period / timing.step >= COMPILED_FROM_STEPS
 
 
-def make_integrator(system: System, timing: Timing, cut: Plan, engine: str | None = None):
-    """The integrator for a run: compiled (``urblc.runtime.compiled``) or numpy.
+def compiled_kit(system: System, timing: Timing, cut: Plan | None, engine: str | None):
+    """The compiled engine's kit for a run of this system, or None: fly it with numpy.
 
     ``engine`` "numpy" or "compiled" asks for one; None takes the compiled one where it
-    can fly this system and is worth starting (``worth_compiling``), unless the
-    environment's URBLC_ENGINE says "numpy".
+    can fly this system and is worth starting (``worth_compiling``; a batch, ``cut`` None,
+    always is), unless the environment's URBLC_ENGINE says "numpy".
     """
     if engine is not None and engine not in ENGINES:
         raise SimulationError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
-    if engine != "numpy":
-        from urblc.runtime.compiled import build
+    if engine == "numpy":
+        return None
+    from urblc.runtime.compiled import build
 
-        if engine == "compiled" or (build.wanted() and worth_compiling(timing, cut)):
-            if not build.numba_available():
-                raise SimulationError("the compiled engine needs numba (pip install numba)")
-            kit = build.kit(system, timing.tolerance or 1.0)
-            if kit is not None:
-                from urblc.runtime.compiled.integrator import CompiledIntegrator
+    if engine is None and not (build.wanted() and (cut is None or worth_compiling(timing, cut))):
+        return None
+    if not build.numba_available():
+        if engine is None:
+            return None
+        raise SimulationError("the compiled engine needs numba (pip install numba)")
+    kit = build.kit(system, timing.tolerance or 1.0)
+    if kit is None and engine == "compiled":
+        raise SimulationError(
+            f"the compiled engine cannot fly {system.vehicle.name}: one of its force models "
+            "has no compiled kernels (ForceModel.compiled)"
+        )
+    return kit
 
-                return CompiledIntegrator(system, timing, cut, kit)
-            if engine == "compiled":
-                raise SimulationError(
-                    "the compiled engine cannot fly this vehicle: one of its force models "
-                    "has no compiled kernels (ForceModel.compiled)"
-                )
+
+def make_integrator(system: System, timing: Timing, cut: Plan, engine: str | None = None):
+    """The integrator for a run: compiled or numpy, as ``compiled_kit`` chooses."""
+    kit = compiled_kit(system, timing, cut, engine)
+    if kit is not None:
+        from urblc.runtime.compiled.integrator import CompiledIntegrator
+
+        return CompiledIntegrator(system, timing, cut, kit)
     return _Integrator(system, timing)
 
 
@@ -411,8 +421,7 @@ def simulate(
         )
     system = system or System(vehicle)
     if realtime is None and hasattr(source, "held_until"):  # known in advance: fly it whole
-        integrator = make_integrator(system, timing, cut, engine)
-        kit = getattr(integrator, "kit", None)
+        kit = compiled_kit(system, timing, cut, engine)
         if kit is not None:  # the compiled engine, rows straight from its loop
             from urblc.runtime.batch import fly_alone
 
